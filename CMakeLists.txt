@@ -1,0 +1,46 @@
+cmake_minimum_required(VERSION 3.22)
+project(dpslam VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(DPSLAM_WERROR "Treat compiler warnings as errors" OFF)
+option(DPSLAM_BUILD_TESTS "Build the test suite" ON)
+option(DPSLAM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+# Warnings are attached per target through this interface library (no global flags).
+add_library(dpslam_warnings INTERFACE)
+target_compile_options(dpslam_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+                                                 -Wnon-virtual-dtor -Wconversion-null)
+if(DPSLAM_WERROR)
+  target_compile_options(dpslam_warnings INTERFACE -Werror)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+find_package(mrpt-obs REQUIRED)
+find_package(mrpt-maps REQUIRED)
+find_package(mrpt-slam REQUIRED)
+find_package(mrpt-config REQUIRED)
+find_package(mrpt-io REQUIRED)
+find_package(mrpt-poses REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(octomap REQUIRED)
+
+add_subdirectory(dpmap)
+add_subdirectory(models)
+add_subdirectory(app)
+
+if(DPSLAM_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(DPSLAM_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(tests/bench)
+endif()

@@ -1,0 +1,277 @@
+#include "app/Config.h"
+
+#include <mrpt/config/CConfigFileMemory.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+namespace dpslam {
+namespace {
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r\n");
+  if (b == std::string::npos) return {};
+  const auto e = s.find_last_not_of(" \t\r\n");
+  return s.substr(b, e - b + 1);
+}
+
+// Removes an inline comment: ';' or '#' preceded by whitespace, or '//'.
+std::string stripComment(const std::string& v) {
+  size_t cut = std::string::npos;
+  for (size_t i = 0; i < v.size(); ++i) {
+    const bool ws_before = i > 0 && (v[i - 1] == ' ' || v[i - 1] == '\t');
+    if (((v[i] == ';' || v[i] == '#') && (i == 0 || ws_before)) ||
+        (v[i] == '/' && i + 1 < v.size() && v[i + 1] == '/' && (i == 0 || ws_before))) {
+      cut = i;
+      break;
+    }
+  }
+  return trim(v.substr(0, cut));
+}
+
+std::string formatDouble(double v) {
+  std::ostringstream os;
+  os.precision(17);
+  os << v;
+  return os.str();
+}
+
+}  // namespace
+
+Config::Config() : ini_(std::make_unique<mrpt::config::CConfigFileMemory>()) {}
+Config::Config(Config&&) noexcept = default;
+Config& Config::operator=(Config&&) noexcept = default;
+Config::~Config() = default;
+
+Config Config::fromFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw UserError(path + ": cannot open config file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw UserError(path + ": cannot read config file");
+  return fromText(ss.str(), path);
+}
+
+Config Config::fromText(const std::string& text, const std::string& origin) {
+  Config c;
+  c.origin_ = origin;
+  // Validate the structure ourselves so that a broken line is reported with its number.
+  std::istringstream in(text);
+  std::string line;
+  int n = 0;
+  bool in_section = false;
+  while (std::getline(in, line)) {
+    ++n;
+    const std::string t = trim(line);
+    if (t.empty() || t[0] == ';' || t[0] == '#' || t.rfind("//", 0) == 0) continue;
+    if (t[0] == '[') {
+      if (t.back() != ']' || t.size() < 3)
+        throw UserError(origin + ":" + std::to_string(n) + ": malformed section header '" + t +
+                        "'");
+      in_section = true;
+      continue;
+    }
+    if (t.find('=') == std::string::npos)
+      throw UserError(origin + ":" + std::to_string(n) + ": expected 'key = value', got '" + t +
+                      "'");
+    if (!in_section)
+      throw UserError(origin + ":" + std::to_string(n) + ": key outside any [section]: '" + t +
+                      "'");
+  }
+  c.ini_->setContent(text);
+  return c;
+}
+
+void Config::applyOverride(const std::string& assignment) {
+  const auto dot = assignment.find('.');
+  const auto eq = assignment.find('=');
+  if (dot == std::string::npos || eq == std::string::npos || dot > eq || dot == 0 ||
+      eq == dot + 1)
+    throw UserError("--set '" + assignment + "': expected SECTION.key=value");
+  const std::string section = trim(assignment.substr(0, dot));
+  const std::string key = trim(assignment.substr(dot + 1, eq - dot - 1));
+  const std::string value = trim(assignment.substr(eq + 1));
+  ini_->write(section, key, value);
+}
+
+bool Config::hasSection(const std::string& section) const {
+  std::vector<std::string> s;
+  ini_->getAllSections(s);
+  return std::find(s.begin(), s.end(), section) != s.end();
+}
+
+bool Config::has(const std::string& section, const std::string& key) const {
+  std::vector<std::string> k;
+  ini_->getAllKeys(section, k);
+  return std::find(k.begin(), k.end(), key) != k.end();
+}
+
+std::string Config::where(const std::string& section, const std::string& key) const {
+  return origin_ + " [" + section + "] " + key;
+}
+
+std::string Config::raw(const std::string& section, const std::string& key) const {
+  return stripComment(ini_->read_string(section, key, ""));
+}
+
+void Config::record(const std::string& section, const std::string& key,
+                    const std::string& value) {
+  used_[section][key] = value;
+}
+
+double Config::getDouble(const std::string& section, const std::string& key, double def,
+                         double min, double max) {
+  double v = def;
+  if (has(section, key)) {
+    const std::string s = raw(section, key);
+    char* end = nullptr;
+    errno = 0;
+    v = std::strtod(s.c_str(), &end);
+    if (s.empty() || end == s.c_str() || *end != '\0' || errno == ERANGE || !std::isfinite(v))
+      throw UserError(where(section, key) + ": '" + s + "' is not a finite number");
+  }
+  if (v < min || v > max)
+    throw UserError(where(section, key) + ": " + formatDouble(v) + " is outside [" +
+                    formatDouble(min) + ", " + formatDouble(max) + "]");
+  record(section, key, formatDouble(v));
+  return v;
+}
+
+long Config::getInt(const std::string& section, const std::string& key, long def, long min,
+                    long max) {
+  long v = def;
+  if (has(section, key)) {
+    const std::string s = raw(section, key);
+    char* end = nullptr;
+    errno = 0;
+    v = std::strtol(s.c_str(), &end, 10);
+    if (s.empty() || end == s.c_str() || *end != '\0' || errno == ERANGE)
+      throw UserError(where(section, key) + ": '" + s + "' is not an integer");
+  }
+  if (v < min || v > max)
+    throw UserError(where(section, key) + ": " + std::to_string(v) + " is outside [" +
+                    std::to_string(min) + ", " + std::to_string(max) + "]");
+  record(section, key, std::to_string(v));
+  return v;
+}
+
+bool Config::getBool(const std::string& section, const std::string& key, bool def) {
+  bool v = def;
+  if (has(section, key)) {
+    std::string s = raw(section, key);
+    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char ch) { return std::tolower(ch); });
+    if (s == "true" || s == "1" || s == "yes" || s == "on")
+      v = true;
+    else if (s == "false" || s == "0" || s == "no" || s == "off")
+      v = false;
+    else
+      throw UserError(where(section, key) + ": '" + s + "' is not a boolean (true/false)");
+  }
+  record(section, key, v ? "true" : "false");
+  return v;
+}
+
+std::string Config::getString(const std::string& section, const std::string& key,
+                              const std::string& def) {
+  const std::string v = has(section, key) ? raw(section, key) : def;
+  record(section, key, v);
+  return v;
+}
+
+std::string Config::requireString(const std::string& section, const std::string& key) {
+  if (!has(section, key) || raw(section, key).empty())
+    throw UserError(where(section, key) + ": required key is missing");
+  return getString(section, key, "");
+}
+
+std::string Config::getChoice(const std::string& section, const std::string& key,
+                              const std::string& def, const std::vector<std::string>& choices) {
+  const std::string v = getString(section, key, def);
+  if (std::find(choices.begin(), choices.end(), v) == choices.end()) {
+    std::string list;
+    for (const auto& c : choices) list += (list.empty() ? "" : ", ") + c;
+    throw UserError(where(section, key) + ": '" + v + "' is not one of: " + list);
+  }
+  return v;
+}
+
+std::vector<double> Config::getDoubleList(const std::string& section, const std::string& key,
+                                          const std::vector<double>& def) {
+  if (!has(section, key)) {
+    std::string s;
+    for (double d : def) s += (s.empty() ? "" : " ") + formatDouble(d);
+    record(section, key, s);
+    return def;
+  }
+  std::string s = raw(section, key);
+  std::replace(s.begin(), s.end(), ',', ' ');
+  std::istringstream in(s);
+  std::vector<double> out;
+  std::string tok;
+  while (in >> tok) {
+    char* end = nullptr;
+    const double v = std::strtod(tok.c_str(), &end);
+    if (end == tok.c_str() || *end != '\0' || !std::isfinite(v))
+      throw UserError(where(section, key) + ": '" + tok + "' is not a finite number");
+    out.push_back(v);
+  }
+  record(section, key, s);
+  return out;
+}
+
+void Config::markSectionUsed(const std::string& section) { used_sections_.insert(section); }
+
+void Config::requireAllKeysUsed(const std::vector<std::string>& only) const {
+  std::vector<std::string> secs;
+  ini_->getAllSections(secs);
+  for (const auto& s : secs) {
+    if (s.empty()) continue;
+    if (!only.empty() && std::find(only.begin(), only.end(), s) == only.end()) continue;
+    if (used_sections_.count(s)) continue;
+    std::vector<std::string> ks;
+    ini_->getAllKeys(s, ks);
+    const auto it = used_.find(s);
+    for (const auto& k : ks) {
+      if (it == used_.end() || !it->second.count(k))
+        throw UserError(where(s, k) + ": unknown key (misspelled, or not valid in this section)");
+    }
+  }
+}
+
+std::string Config::effectiveIni() const {
+  std::ostringstream os;
+  os << "; effective configuration (defaults filled in), from " << origin_ << "\n";
+  for (const auto& [section, kv] : used_) {
+    os << "\n[" << section << "]\n";
+    for (const auto& [k, v] : kv) os << k << " = " << v << "\n";
+  }
+  for (const auto& s : used_sections_) os << "\n" << "[" << s << "]\n" << sectionText(s);
+  return os.str();
+}
+
+std::string Config::sectionText(const std::string& section) const {
+  std::ostringstream os;
+  std::vector<std::string> ks;
+  ini_->getAllKeys(section, ks);
+  for (const auto& k : ks) os << k << " = " << raw(section, k) << "\n";
+  return os.str();
+}
+
+std::vector<std::string> Config::sections() const {
+  std::vector<std::string> s;
+  ini_->getAllSections(s);
+  s.erase(std::remove(s.begin(), s.end(), std::string()), s.end());
+  return s;
+}
+
+std::vector<std::string> Config::keys(const std::string& section) const {
+  std::vector<std::string> k;
+  ini_->getAllKeys(section, k);
+  return k;
+}
+
+}  // namespace dpslam

@@ -1,0 +1,57 @@
+// dpslam: DP-SLAM for mobile robots. This file only dispatches subcommands and turns errors
+// into one-line messages with a non-zero exit code.
+
+#include "app/Commands.h"
+#include "app/Config.h"
+
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <string>
+
+namespace {
+
+struct CommandEntry {
+  const char* name;
+  int (*fn)(const dpslam::Args&);
+  const char* summary;
+};
+
+const CommandEntry kCommands[] = {
+    {"run", dpslam::runCommand, "run DP-SLAM on a log and write map, trajectory and stats"},
+    {"simulate", dpslam::simulateCommand,
+     "drive the simulated robot through a world and write a rawlog with ground truth"},
+    {"eval", dpslam::evalCommand, "score a trajectory or a map against ground truth"},
+};
+
+void printHelp() {
+  std::printf(
+      "dpslam - DP-SLAM (distributed particle SLAM) for mobile robots\n\n"
+      "usage: dpslam <command> [options]\n\ncommands:\n");
+  for (const auto& c : kCommands) std::printf("  %-10s %s\n", c.name, c.summary);
+  std::printf("\n'dpslam <command> --help' describes the options of a command.\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
+    printHelp();
+    return argc < 2 ? 2 : 0;
+  }
+  const std::string name = argv[1];
+  for (const auto& c : kCommands) {
+    if (name != c.name) continue;
+    try {
+      return c.fn(dpslam::Args(argv + 2, argv + argc));
+    } catch (const dpslam::UserError& e) {
+      std::fprintf(stderr, "dpslam %s: error: %s\n", c.name, e.what());
+      return 1;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "dpslam %s: error: %s\n", c.name, e.what());
+      return 1;
+    }
+  }
+  std::fprintf(stderr, "dpslam: unknown command '%s' (try 'dpslam --help')\n", name.c_str());
+  return 2;
+}

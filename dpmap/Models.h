@@ -1,0 +1,50 @@
+#pragma once
+/// The two model interfaces the particle filter is written against. Each has one job.
+
+#include "dpmap/Types.h"
+
+namespace dpmap {
+
+/// Samples the filter's proposal (thesis §4.3 step 1): the pose after one odometry step.
+class MotionModel {
+ public:
+  virtual ~MotionModel() = default;
+  /// `from`: the particle's pose (world frame). `odometry`: the odometry increment of this step,
+  /// expressed in the robot frame at the start of the step (the ⊖ of two odometry readings).
+  /// Returns a sample of the new world-frame pose. Must be thread-safe for distinct `rng`s.
+  virtual Pose2 sample(const Pose2& from, const Pose2& odometry, Rng& rng) const = 0;
+};
+
+/// Read access to one particle's map: the value of the nearest ancestor that wrote the cell.
+template <class Cell>
+class MapView {
+ public:
+  virtual ~MapView() = default;
+  /// nullptr means "unknown" (no ancestor wrote the cell). The pointer is valid until the map
+  /// is next modified.
+  virtual const Cell* read(CellIndex c) const = 0;
+};
+
+/// Write access to the map of a new node: `cell(c)` returns the node's own entry for c, created
+/// on first use as a copy of the value the node inherits (or `Cell{}` if unknown, in which case
+/// `*was_unknown` is set when given).
+template <class Cell>
+class MapUpdate {
+ public:
+  virtual ~MapUpdate() = default;
+  virtual Cell& cell(CellIndex c, bool* was_unknown = nullptr) = 0;
+};
+
+/// Scores an observation against a particle's map and writes it into a new node's map
+/// (thesis §4.3 steps 2 and 4). The observation of the current step is bound to the object.
+template <class Cell>
+class SensorModel {
+ public:
+  virtual ~SensorModel() = default;
+  /// log p(z | pose, map). Must be thread-safe (const, reads only).
+  virtual double logLikelihood(const Pose2& pose, const MapView<Cell>& map) const = 0;
+  /// Writes the observation taken at `pose` into the node's own entries.
+  virtual void insert(const Pose2& pose, MapUpdate<Cell>& map) const = 0;
+};
+
+}  // namespace dpmap
