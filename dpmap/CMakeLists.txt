@@ -2,6 +2,7 @@
 add_library(dpmap
   AncestryTree.cpp
   Resampling.cpp
+  ThreadPool.cpp
 )
 target_include_directories(dpmap PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dpmap PUBLIC Threads::Threads PRIVATE dpslam_warnings)

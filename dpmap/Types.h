@@ -11,8 +11,54 @@
 
 namespace dpmap {
 
-/// The one random engine of a run. Seeded once from the config and passed by reference.
-using Rng = std::mt19937_64;
+/// The one random engine of a run: xoshiro256** (Blackman & Vigna), a UniformRandomBitGenerator
+/// that works with every <random> distribution. Seeded once from the config and passed by
+/// reference. Unlike std::mt19937_64 it is cheap to seed (32 bytes of state), so the filter can
+/// give every particle its own stream per step and stay bit-identical for any thread count.
+class Rng {
+ public:
+  using result_type = uint64_t;
+  explicit Rng(uint64_t seed = 1) { this->seed(seed); }
+  void seed(uint64_t seed) {
+    for (auto& w : s_) w = splitmix64(seed);
+  }
+  static constexpr result_type min() { return 0; }
+  static constexpr result_type max() { return std::numeric_limits<uint64_t>::max(); }
+  result_type operator()() {
+    const uint64_t result = rotl(s_[1] * 5, 7) * 9;
+    const uint64_t t = s_[1] << 17;
+    s_[2] ^= s_[0];
+    s_[3] ^= s_[1];
+    s_[1] ^= s_[2];
+    s_[0] ^= s_[3];
+    s_[2] ^= t;
+    s_[3] = rotl(s_[3], 45);
+    return result;
+  }
+  /// Uniform double in [0, 1).
+  double uniform() { return static_cast<double>((*this)() >> 11) * 0x1.0p-53; }
+  /// An independent stream derived from this generator's seed material and `stream` (used for
+  /// per-particle streams; does not advance this generator).
+  Rng fork(uint64_t stream) const {
+    Rng r;
+    uint64_t x = s_[0] ^ (s_[3] + 0x9E3779B97F4A7C15ULL * (stream + 1));
+    for (auto& w : r.s_) w = splitmix64(x);
+    return r;
+  }
+  friend bool operator==(const Rng& a, const Rng& b) {
+    return a.s_[0] == b.s_[0] && a.s_[1] == b.s_[1] && a.s_[2] == b.s_[2] && a.s_[3] == b.s_[3];
+  }
+
+ private:
+  static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  static uint64_t splitmix64(uint64_t& x) {
+    uint64_t z = (x += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return z ^ (z >> 31);
+  }
+  uint64_t s_[4]{};
+};
 
 /// Thrown for invalid arguments at the core's boundary (P = 0, NaN pose, ...).
 struct InvalidArgument : std::invalid_argument {

@@ -1,0 +1,157 @@
+#pragma once
+/// The observation map of DP-SLAM (thesis §4.2, §5.1): one grid shared by all particles. Each
+/// cell holds the entries written by the ancestry nodes that observed it, keyed by node id.
+/// The grid is stored in square tiles allocated on first write and grows automatically in any
+/// direction; reading a cell costs O(entries in that cell), independent of the map's size.
+
+#include "dpmap/Types.h"
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace dpmap {
+
+template <class Cell>
+class ObservationMap {
+ public:
+  struct Entry {
+    NodeId node;
+    Cell value;
+  };
+  using Entries = std::vector<Entry>;
+
+  static constexpr int kTileBits = 4;  // 16 x 16 cells per tile
+  static constexpr int kTileSize = 1 << kTileBits;
+
+  ObservationMap() = default;
+  ObservationMap(const ObservationMap&) = delete;
+  ObservationMap& operator=(const ObservationMap&) = delete;
+
+  /// The entries of a cell, or nullptr if no node ever wrote inside its tile.
+  const Entries* find(CellIndex c) const {
+    const Tile* t = tile(c.x >> kTileBits, c.y >> kTileBits);
+    return t ? &t->cells[local(c)] : nullptr;
+  }
+  /// The entries of a cell, allocating (and growing the grid) as needed.
+  Entries& at(CellIndex c) {
+    const int32_t tx = c.x >> kTileBits, ty = c.y >> kTileBits;
+    if (!inBounds(tx, ty)) grow(tx, ty);
+    auto& slot = tiles_[index(tx, ty)];
+    if (!slot) {
+      slot = std::make_unique<Tile>();
+      ++tile_count_;
+    }
+    return slot->cells[local(c)];
+  }
+
+  static Entry* findEntry(Entries& e, NodeId node) {
+    // Newest entries are at the back, and most lookups are for recent nodes.
+    for (auto it = e.rbegin(); it != e.rend(); ++it)
+      if (it->node == node) return &*it;
+    return nullptr;
+  }
+  static const Entry* findEntry(const Entries& e, NodeId node) {
+    for (auto it = e.rbegin(); it != e.rend(); ++it)
+      if (it->node == node) return &*it;
+    return nullptr;
+  }
+  /// Removes the entry of `node` from `e` (order of the others is not kept). Returns false if
+  /// there was none.
+  static bool eraseEntry(Entries& e, NodeId node) {
+    Entry* p = findEntry(e, node);
+    if (!p) return false;
+    *p = e.back();
+    e.pop_back();
+    return true;
+  }
+
+  std::size_t tileCount() const { return tile_count_; }
+  /// Tile-aligned bounds of the allocated area, in cells: [min_x, max_x) x [min_y, max_y).
+  bool empty() const { return tiles_.empty(); }
+  int32_t minX() const { return tx0_ * kTileSize; }
+  int32_t minY() const { return ty0_ * kTileSize; }
+  int32_t maxX() const { return (tx0_ + tw_) * kTileSize; }
+  int32_t maxY() const { return (ty0_ + th_) * kTileSize; }
+
+  /// Calls f(CellIndex, const Entries&) for every allocated cell with entries.
+  template <class F>
+  void forEachCell(F&& f) const {
+    for (int32_t j = 0; j < th_; ++j)
+      for (int32_t i = 0; i < tw_; ++i) {
+        const Tile* t = tiles_[static_cast<std::size_t>(j) * tw_ + i].get();
+        if (!t) continue;
+        for (int k = 0; k < kTileSize * kTileSize; ++k)
+          if (!t->cells[k].empty())
+            f(CellIndex{(tx0_ + i) * kTileSize + (k & (kTileSize - 1)),
+                        (ty0_ + j) * kTileSize + (k >> kTileBits)},
+              t->cells[k]);
+      }
+  }
+
+  /// Approximate heap bytes used by the grid and its entries.
+  std::size_t memoryBytes() const {
+    std::size_t b = tiles_.capacity() * sizeof(std::unique_ptr<Tile>) + tile_count_ * sizeof(Tile);
+    for (const auto& t : tiles_)
+      if (t)
+        for (const auto& e : t->cells) b += e.capacity() * sizeof(Entry);
+    return b;
+  }
+
+ private:
+  struct Tile {
+    Entries cells[kTileSize * kTileSize];
+  };
+  static std::size_t local(CellIndex c) {
+    return static_cast<std::size_t>(((c.y & (kTileSize - 1)) << kTileBits) | (c.x & (kTileSize - 1)));
+  }
+  bool inBounds(int32_t tx, int32_t ty) const {
+    return tx >= tx0_ && ty >= ty0_ && tx < tx0_ + tw_ && ty < ty0_ + th_;
+  }
+  std::size_t index(int32_t tx, int32_t ty) const {
+    return static_cast<std::size_t>(ty - ty0_) * static_cast<std::size_t>(tw_) +
+           static_cast<std::size_t>(tx - tx0_);
+  }
+  const Tile* tile(int32_t tx, int32_t ty) const {
+    return inBounds(tx, ty) ? tiles_[index(tx, ty)].get() : nullptr;
+  }
+  void grow(int32_t tx, int32_t ty) {
+    // New bounds cover the old ones and (tx, ty), with a margin of half the current size so
+    // that a robot driving away triggers O(log distance) re-layouts, not one per tile.
+    int64_t x0 = tiles_.empty() ? tx : std::min<int64_t>(tx0_, tx);
+    int64_t y0 = tiles_.empty() ? ty : std::min<int64_t>(ty0_, ty);
+    int64_t x1 = tiles_.empty() ? tx + 1 : std::max<int64_t>(int64_t{tx0_} + tw_, int64_t{tx} + 1);
+    int64_t y1 = tiles_.empty() ? ty + 1 : std::max<int64_t>(int64_t{ty0_} + th_, int64_t{ty} + 1);
+    const int64_t mx = std::max<int64_t>(4, (x1 - x0) / 2), my = std::max<int64_t>(4, (y1 - y0) / 2);
+    if (tx < tx0_ || tiles_.empty()) x0 -= mx;
+    if (tx >= tx0_ + tw_ || tiles_.empty()) x1 += mx;
+    if (ty < ty0_ || tiles_.empty()) y0 -= my;
+    if (ty >= ty0_ + th_ || tiles_.empty()) y1 += my;
+    constexpr int64_t kMinTile = std::numeric_limits<int32_t>::min() >> kTileBits;
+    constexpr int64_t kMaxTile = (std::numeric_limits<int32_t>::max() >> kTileBits) + 1;
+    x0 = std::max(x0, kMinTile);
+    y0 = std::max(y0, kMinTile);
+    x1 = std::min(x1, kMaxTile);
+    y1 = std::min(y1, kMaxTile);
+    if ((x1 - x0) * (y1 - y0) > (int64_t{1} << 31))
+      throw InvalidArgument("observation map: the map would span more than 2^31 tiles");
+    std::vector<std::unique_ptr<Tile>> next(static_cast<std::size_t>((x1 - x0) * (y1 - y0)));
+    for (int32_t j = 0; j < th_; ++j)
+      for (int32_t i = 0; i < tw_; ++i)
+        next[static_cast<std::size_t>((ty0_ + j - y0) * (x1 - x0) + (tx0_ + i - x0))] =
+            std::move(tiles_[static_cast<std::size_t>(j) * tw_ + i]);
+    tiles_ = std::move(next);
+    tx0_ = static_cast<int32_t>(x0);
+    ty0_ = static_cast<int32_t>(y0);
+    tw_ = static_cast<int32_t>(x1 - x0);
+    th_ = static_cast<int32_t>(y1 - y0);
+  }
+
+  std::vector<std::unique_ptr<Tile>> tiles_;
+  int32_t tx0_ = 0, ty0_ = 0, tw_ = 0, th_ = 0;
+  std::size_t tile_count_ = 0;
+};
+
+}  // namespace dpmap

@@ -1,0 +1,188 @@
+#pragma once
+/// The DP-SLAM particle filter (thesis §4.3, §5.2; Eliazar & Parr 2003 §3): every particle is a
+/// pose and a leaf of the ancestry tree, whose chain of ancestors is the particle's map.
+
+#include "dpmap/DPMap.h"
+#include "dpmap/Models.h"
+#include "dpmap/Resampling.h"
+#include "dpmap/ThreadPool.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstddef>
+#include <memory>
+#include <vector>
+
+namespace dpmap {
+
+struct FilterOptions {
+  std::size_t particles = 100;            ///< P, the number of particles (maps) kept
+  std::size_t proposals_per_particle = 1; ///< K samples drawn from each particle per step
+  double resample_ess_fraction = 0.5;     ///< resample when ESS < fraction * P (1 = always)
+  ResamplingScheme resampling = ResamplingScheme::kMultinomial;
+  std::size_t threads = 1;                ///< weighting threads (0 = one per core)
+
+  void validate() const {
+    if (particles == 0) throw InvalidArgument("filter: the number of particles must be >= 1");
+    if (proposals_per_particle == 0)
+      throw InvalidArgument("filter: proposals per particle must be >= 1");
+    if (!(resample_ess_fraction >= 0 && resample_ess_fraction <= 1))
+      throw InvalidArgument("filter: resample_ess_fraction must be in [0, 1]");
+  }
+};
+
+struct Particle {
+  Pose2 pose;             ///< world frame
+  double log_weight = 0;  ///< normalised: log of the particle's probability
+  NodeId node = kNoNode;  ///< its leaf in the ancestry tree
+};
+
+/// What one step did and how long each phase took (seconds).
+struct StepStats {
+  double predict_s = 0, weight_s = 0, resample_s = 0, write_s = 0, prune_s = 0;
+  double ess = 0;  ///< effective sample size of the proposals' weights, before resampling
+  bool resampled = false;
+  double best_log_likelihood = 0;
+  std::size_t tree_nodes = 0;
+  std::size_t map_entries = 0;
+};
+
+template <class Cell>
+class ParticleFilter {
+ public:
+  /// All particles start at `initial_pose` (world frame) with an empty map.
+  ParticleFilter(const FilterOptions& options, const Pose2& initial_pose)
+      : opt_(options), pool_(options.threads) {
+    opt_.validate();
+    requireFinite(initial_pose, "ParticleFilter");
+    const NodeId root = map_.tree().addRoot(initial_pose);
+    particles_.resize(opt_.particles);
+    std::vector<NodeId> leaves(opt_.particles);
+    const double uniform = -std::log(static_cast<double>(opt_.particles));
+    for (std::size_t i = 0; i < opt_.particles; ++i)
+      leaves[i] = map_.tree().addChild(root, initial_pose, uniform, 0);
+    map_.prune({root}, leaves);
+    for (std::size_t i = 0; i < opt_.particles; ++i)
+      particles_[i] = {initial_pose, uniform, leaves[i]};
+  }
+  ParticleFilter(const ParticleFilter&) = delete;
+  ParticleFilter& operator=(const ParticleFilter&) = delete;
+
+  /// One generation of DP-SLAM. `odometry` is the odometry increment of the step in the robot
+  /// frame; the observation is bound to `sensor`. `rng` advances by a fixed amount per step, and
+  /// every particle draws from its own stream forked from it, so the result does not depend on
+  /// the number of threads.
+  StepStats processStep(const Pose2& odometry, const MotionModel& motion,
+                        const SensorModel<Cell>& sensor, Rng& rng) {
+    requireFinite(odometry, "ParticleFilter::processStep (odometry)");
+    StepStats st;
+    ++generation_;
+    rng();  // new per-particle streams for this generation
+    const std::size_t P = particles_.size(), K = opt_.proposals_per_particle, N = P * K;
+    proposals_.resize(N);
+    log_w_.resize(N);
+
+    // 1. Predict: x_t ~ p(x_t | x_{t-1}, u_t), K samples per particle (thesis eq. 12-14).
+    auto t0 = Clock::now();
+    pool_.parallelFor(N, [&](std::size_t b, std::size_t e) {
+      for (std::size_t j = b; j < e; ++j) {
+        Rng r = rng.fork(j);
+        proposals_[j] = motion.sample(particles_[j / K].pose, odometry, r);
+        requireFinite(proposals_[j], "motion model");
+      }
+    });
+    auto t1 = Clock::now();
+    st.predict_s = seconds(t0, t1);
+
+    // 2. Weight against each particle's own map: w_t ∝ w_{t-1} p(z_t | x_t, m_{t-1})
+    //    (thesis eq. 16-17 for the binary sonar model, DP-SLAM 2.0 eq. for penetration).
+    map_.prepareReads();
+    pool_.parallelFor(N, [&](std::size_t b, std::size_t e) {
+      for (std::size_t j = b; j < e; ++j) {
+        const Particle& parent = particles_[j / K];
+        const double ll = sensor.logLikelihood(proposals_[j], NodeMapView<Cell>(map_, parent.node));
+        if (std::isnan(ll)) throw InvalidArgument("sensor model returned a NaN log-likelihood");
+        log_w_[j] = parent.log_weight + ll;
+      }
+    });
+    auto t2 = Clock::now();
+    st.weight_s = seconds(t1, t2);
+
+    // 3. Normalise in log space; 4. resample when the effective sample size is low (§4.3).
+    normalizeLogWeights(log_w_, w_);
+    st.ess = effectiveSampleSize(w_);
+    const std::size_t best = static_cast<std::size_t>(
+        std::max_element(log_w_.begin(), log_w_.end()) - log_w_.begin());
+    st.best_log_likelihood = log_w_[best];
+    st.resampled = K > 1 || st.ess < opt_.resample_ess_fraction * static_cast<double>(P);
+    if (st.resampled) {
+      ancestors_ = resample(opt_.resampling, w_, rng, P);  // P of the N = P*K proposals
+    } else {
+      ancestors_.resize(P);
+      for (std::size_t i = 0; i < P; ++i) ancestors_[i] = i;
+    }
+    auto t3 = Clock::now();
+    st.resample_s = seconds(t2, t3);
+
+    // 5. Update the map: each new particle is a child of its ancestor's node and writes z_t.
+    old_leaves_.resize(P);
+    for (std::size_t i = 0; i < P; ++i) old_leaves_[i] = particles_[i].node;
+    next_.resize(P);
+    best_ = 0;
+    (void)best;
+    const double uniform = -std::log(static_cast<double>(P));
+    for (std::size_t i = 0; i < P; ++i) {
+      const std::size_t j = ancestors_[i];
+      const double lw = st.resampled ? uniform : std::log(w_[j]);
+      const NodeId node = map_.tree().addChild(particles_[j / K].node, proposals_[j], lw, generation_);
+      NodeMapUpdate<Cell> update(map_, node);
+      sensor.insert(proposals_[j], update);
+      next_[i] = {proposals_[j], lw, node};
+      if (w_[j] > w_[ancestors_[best_]]) best_ = i;  // the best surviving proposal
+    }
+    particles_.swap(next_);
+    auto t4 = Clock::now();
+    st.write_s = seconds(t3, t4);
+
+    // 6. Keep the ancestry tree minimal (thesis §4.1, figure 19).
+    leaves_.resize(P);
+    for (std::size_t i = 0; i < P; ++i) leaves_[i] = particles_[i].node;
+    map_.prune(old_leaves_, leaves_);
+    for (std::size_t i = 0; i < P; ++i) particles_[i].node = leaves_[i];
+    st.prune_s = seconds(t4, Clock::now());
+    st.tree_nodes = map_.tree().size();
+    st.map_entries = map_.entryCount();
+    return st;
+  }
+
+  const std::vector<Particle>& particles() const { return particles_; }
+  const DPMap<Cell>& map() const { return map_; }
+  /// Index of the particle that descends from the highest-weighted proposal of the last step.
+  std::size_t bestParticle() const { return best_; }
+  uint64_t generation() const { return generation_; }
+  /// A particle's whole trajectory through its ancestry, oldest first (DP-SLAM's smoothed path).
+  std::vector<PathPoint> path(std::size_t particle) const {
+    return map_.tree().pathOf(particles_.at(particle).node);
+  }
+  const FilterOptions& options() const { return opt_; }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  static double seconds(Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double>(b - a).count();
+  }
+
+  FilterOptions opt_;
+  ThreadPool pool_;
+  DPMap<Cell> map_;
+  std::vector<Particle> particles_, next_;
+  std::vector<Pose2> proposals_;
+  std::vector<double> log_w_, w_;
+  std::vector<std::size_t> ancestors_;
+  std::vector<NodeId> old_leaves_, leaves_;
+  std::size_t best_ = 0;
+  uint64_t generation_ = 0;
+};
+
+}  // namespace dpmap
