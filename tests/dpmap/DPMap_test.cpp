@@ -1,0 +1,195 @@
+// DP map against a naive oracle that keeps a full map copy per particle. This test is the
+// definition of correct for the DP-Mapping core: every read of every live particle for every
+// touched cell must equal the oracle's, after any sequence of resampling and writes.
+
+#include "dpmap/DPMap.h"
+
+#include <gtest/gtest.h>
+
+#include <map>
+#include <vector>
+
+namespace dpmap {
+namespace {
+
+struct Scenario {
+  std::size_t particles;
+  int region;            // cells in [-region/2, region/2)^2 ...
+  int writes_per_node;   // ... receive this many random writes per new node
+  int generations;
+  uint64_t seed;
+};
+
+// Random cell payload updates: binary overwrites, penetration accumulates.
+void update(BinaryCell& c, Rng& rng) {
+  c.state = (rng() & 1) ? BinaryCell::kOccupied : BinaryCell::kFree;
+}
+void update(PenetrationCell& c, Rng& rng) {
+  c.d_m += static_cast<float>(rng.uniform());
+  c.h += static_cast<float>(rng() % 2);
+}
+
+template <class Cell>
+void runOracle(const Scenario& s) {
+  using Oracle = std::map<CellIndex, Cell>;
+  Rng rng(s.seed);
+  DPMap<Cell> m;
+  const NodeId root = m.tree().addRoot({0, 0, 0});
+  std::vector<NodeId> leaves;
+  std::vector<Oracle> oracle(s.particles);
+  for (std::size_t i = 0; i < s.particles; ++i)
+    leaves.push_back(m.tree().addChild(root, {0, 0, 0}, 0, 0));
+  m.prune({root}, leaves);
+
+  std::vector<CellIndex> touched;
+  auto randomCell = [&]() {
+    // Mostly a small region (many collisions between nodes and generations), sometimes a
+    // far-away cell so the grid grows in every direction.
+    if (rng() % 50 == 0)
+      return CellIndex{static_cast<int32_t>(rng() % 4000) - 2000,
+                       static_cast<int32_t>(rng() % 4000) - 2000};
+    return CellIndex{static_cast<int32_t>(rng() % s.region) - s.region / 2,
+                     static_cast<int32_t>(rng() % s.region) - s.region / 2};
+  };
+  std::map<CellIndex, bool> seen;
+
+  for (int g = 1; g <= s.generations; ++g) {
+    // Random resampling: identity, uniform draws, or collapse onto a few ancestors.
+    std::vector<std::size_t> anc(s.particles);
+    const auto mode = rng() % 4;
+    const std::size_t few = 1 + rng() % std::max<std::size_t>(1, s.particles / 3);
+    for (std::size_t i = 0; i < s.particles; ++i)
+      anc[i] = mode == 0 ? i : mode == 1 ? rng() % few : rng() % s.particles;
+
+    std::vector<NodeId> next(s.particles);
+    std::vector<Oracle> next_oracle(s.particles);
+    for (std::size_t i = 0; i < s.particles; ++i) {
+      next[i] = m.tree().addChild(leaves[anc[i]], {double(g), 0, 0}, 0, uint64_t(g));
+      next_oracle[i] = oracle[anc[i]];
+      const int writes = static_cast<int>(rng() % (s.writes_per_node + 1));
+      for (int k = 0; k < writes; ++k) {
+        const CellIndex c = randomCell();
+        if (!seen.count(c)) {
+          seen[c] = true;
+          touched.push_back(c);
+        }
+        bool was_unknown = false;
+        Cell& v = m.write(next[i], c, &was_unknown);
+        // The new entry starts from what the particle inherited (or its own earlier write).
+        auto it = next_oracle[i].find(c);
+        ASSERT_EQ(was_unknown, it == next_oracle[i].end()) << "generation " << g;
+        if (it != next_oracle[i].end()) {
+          ASSERT_TRUE(v == it->second) << "generation " << g;
+        }
+        update(v, rng);
+        next_oracle[i][c] = v;
+      }
+    }
+    const std::vector<NodeId> old = leaves;
+    leaves = next;
+    oracle = next_oracle;
+    m.prune(old, leaves);
+    ASSERT_EQ(m.tree().checkInvariants(leaves), "") << "generation " << g;
+    ASSERT_LE(m.tree().size(), 2 * s.particles - 1);
+
+    // Stale index (before prepareReads) falls back to the walk; then the indexed path.
+    for (int pass = 0; pass < 2; ++pass) {
+      if (pass == 1) m.prepareReads();
+      for (std::size_t i = 0; i < s.particles; ++i) {
+        for (const CellIndex c : touched) {
+          const Cell* got = m.read(leaves[i], c);
+          const auto it = oracle[i].find(c);
+          if (it == oracle[i].end()) {
+            ASSERT_EQ(got, nullptr) << "gen " << g << " particle " << i << " cell " << c.x
+                                    << "," << c.y;
+          } else {
+            ASSERT_NE(got, nullptr) << "gen " << g << " particle " << i;
+            ASSERT_TRUE(*got == it->second) << "gen " << g << " particle " << i;
+          }
+          const Cell* walk = m.readByWalk(leaves[i], c);
+          ASSERT_EQ(walk == nullptr, got == nullptr);
+          if (walk) {
+            ASSERT_TRUE(*walk == *got);
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(DPMapOracle, BinaryCellsSmallPopulation) {
+  runOracle<BinaryCell>({3, 8, 6, 2000, 1});
+}
+TEST(DPMapOracle, BinaryCellsManyParticles) {
+  runOracle<BinaryCell>({17, 12, 10, 600, 2});
+}
+TEST(DPMapOracle, PenetrationCells) {
+  runOracle<PenetrationCell>({7, 10, 12, 1500, 3});
+}
+TEST(DPMapOracle, PenetrationCellsOneParticle) {
+  runOracle<PenetrationCell>({1, 6, 5, 1000, 4});
+}
+TEST(DPMapOracle, SeveralSeeds) {
+  for (uint64_t seed = 10; seed < 20; ++seed) runOracle<BinaryCell>({5, 6, 4, 300, seed});
+}
+
+TEST(DPMap, TreeAndEntryCountsStayBoundedOver10000Steps) {
+  // With writes confined to M cells, a minimal tree has at most 2P-1 nodes and so at most
+  // (2P-1) * M entries, whatever the number of steps.
+  const std::size_t P = 20;
+  const int side = 10;  // M = 100 cells
+  Rng rng(7);
+  DPMap<BinaryCell> m;
+  const NodeId root = m.tree().addRoot({0, 0, 0});
+  std::vector<NodeId> leaves;
+  for (std::size_t i = 0; i < P; ++i) leaves.push_back(m.tree().addChild(root, {0, 0, 0}, 0, 0));
+  m.prune({root}, leaves);
+  std::size_t max_entries = 0;
+  for (int g = 1; g <= 10000; ++g) {
+    std::vector<NodeId> next(P);
+    for (std::size_t i = 0; i < P; ++i) {
+      next[i] = m.tree().addChild(leaves[rng() % P], {0, 0, 0}, 0, uint64_t(g));
+      for (int k = 0; k < 16; ++k)
+        m.write(next[i], {static_cast<int32_t>(rng() % side), static_cast<int32_t>(rng() % side)})
+            .state = BinaryCell::kOccupied;
+    }
+    const auto old = leaves;
+    leaves = next;
+    m.prune(old, leaves);
+    ASSERT_LE(m.tree().size(), 2 * P - 1) << "step " << g;
+    ASSERT_LE(m.entryCount(), (2 * P - 1) * side * side) << "step " << g;
+    if (g % 1000 == 0) {
+      ASSERT_EQ(m.tree().checkInvariants(leaves), "");
+    }
+    max_entries = std::max(max_entries, m.entryCount());
+  }
+  EXPECT_GT(max_entries, 0u);
+  EXPECT_LE(m.cells().tileCount(), 1u);  // the 10 x 10 region lies in one 16 x 16 tile
+}
+
+TEST(DPMap, ReadOfUnwrittenRegionIsUnknown) {
+  DPMap<BinaryCell> m;
+  const NodeId root = m.tree().addRoot({0, 0, 0});
+  m.write(root, {5, 5}).state = BinaryCell::kOccupied;
+  m.prepareReads();
+  EXPECT_EQ(m.read(root, {1000000, -1000000}), nullptr);
+  EXPECT_EQ(m.read(root, {5, 6}), nullptr);
+  ASSERT_NE(m.read(root, {5, 5}), nullptr);
+  EXPECT_TRUE(m.read(root, {5, 5})->occupied());
+  EXPECT_THROW(m.write(999, {0, 0}), InvalidArgument);
+}
+
+TEST(GridGeometry, ConvertsAndRejectsBadInput) {
+  EXPECT_THROW(GridGeometry(-0.1), InvalidArgument);
+  EXPECT_THROW(GridGeometry(0), InvalidArgument);
+  EXPECT_THROW(GridGeometry(std::nan("")), InvalidArgument);
+  const GridGeometry g(0.05);
+  EXPECT_EQ(g.cellOf(0.0, 0.0), (CellIndex{0, 0}));
+  EXPECT_EQ(g.cellOf(-0.01, 0.07), (CellIndex{-1, 1}));
+  EXPECT_NEAR(g.centerX({2, 0}), 0.125, 1e-12);
+  EXPECT_THROW(g.cellOf(1e12, 0), InvalidArgument);  // outside the int32 cell range
+  EXPECT_THROW(g.cellOf(0, std::nan("")), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace dpmap
