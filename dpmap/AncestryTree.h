@@ -89,6 +89,15 @@ class AncestryTree {
   /// relation between existing nodes.
   uint64_t structureVersion() const { return structure_version_; }
 
+  /// Approximate heap bytes of the tree (nodes, child lists, cell lists, paths).
+  std::size_t memoryBytes() const {
+    std::size_t b = nodes_.capacity() * sizeof(AncestryNode) + free_.capacity() * sizeof(NodeId);
+    for (const auto& n : nodes_)
+      b += n.children.capacity() * sizeof(NodeId) + n.cells.capacity() * sizeof(CellIndex) +
+           n.path.capacity() * sizeof(PathPoint);
+    return b;
+  }
+
   /// The particle's whole path through its ancestry, oldest first.
   std::vector<PathPoint> pathOf(NodeId leaf) const;
   /// Number of ancestors of `id` (0 for the root).

@@ -125,6 +125,12 @@ class DPMap final : private PruneListener {
     tree_.prune(old_leaves, leaves, *this, report);
   }
 
+  /// Approximate heap bytes of the tree, the grid and the read index.
+  std::size_t memoryBytes() const {
+    return tree_.memoryBytes() + grid_.memoryBytes() +
+           (pre_.capacity() + end_.capacity() + stamp_.capacity()) * sizeof(uint32_t);
+  }
+
   /// Total number of entries in the observation map.
   std::size_t entryCount() const { return entry_count_; }
 

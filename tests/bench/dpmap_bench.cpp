@@ -1,0 +1,137 @@
+// Benchmarks of the DP-Mapping core (Google Benchmark). Not tests: nothing here asserts a time.
+//
+//   ./build/tests/bench/dpmap_bench                       # everything
+//   ./build/tests/bench/dpmap_bench --benchmark_filter=Sonar
+//
+// Synthetic but shaped like the real workloads: the robot drives a 20 m circle; the "sonar"
+// sensor reads 16 beams x 11 cells (the thesis's +-5 cells around the range) and writes the 16
+// endpoint cells (A = 16); the "laser" sensor reads and writes 180 beams x 17 cells
+// (A ~ 3,000 traced cells, penetration payload).
+
+#include "dpmap/ParticleFilter.h"
+
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <fstream>
+#include <string>
+
+namespace {
+
+using namespace dpmap;
+
+const GridGeometry kGrid(0.01);  // 1 cm cells, as in the thesis
+
+class BenchMotion : public MotionModel {
+ public:
+  Pose2 sample(const Pose2& from, const Pose2& u, Rng& rng) const override {
+    // Cheap noise: uniform in +-1 cm / +-0.5 deg.
+    const double a = rng.uniform() - 0.5, b = rng.uniform() - 0.5, c = rng.uniform() - 0.5;
+    return from.compose({u.x_m + 0.02 * a, u.y_m + 0.02 * b, u.theta_rad + 0.017 * c});
+  }
+};
+
+class SonarLike : public SensorModel<BinaryCell> {
+ public:
+  double logLikelihood(const Pose2& p, const MapView<BinaryCell>& map) const override {
+    double ll = 0;
+    for (int s = 0; s < 16; ++s) {
+      const double a = p.theta_rad + s * (M_PI / 8), ca = std::cos(a), sa = std::sin(a);
+      for (int k = -5; k <= 5; ++k) {
+        const double r = 1.5 + k * kGrid.resolution();
+        const BinaryCell* c = map.read(kGrid.cellOf(p.x_m + r * ca, p.y_m + r * sa));
+        if (c && c->occupied()) ll -= 0.01 * k * k;
+      }
+    }
+    return ll;
+  }
+  void insert(const Pose2& p, MapUpdate<BinaryCell>& map) const override {
+    for (int s = 0; s < 16; ++s) {
+      const double a = p.theta_rad + s * (M_PI / 8);
+      map.cell(kGrid.cellOf(p.x_m + 1.5 * std::cos(a), p.y_m + 1.5 * std::sin(a))).state =
+          BinaryCell::kOccupied;
+    }
+  }
+};
+
+const GridGeometry kLaserGrid(1.0 / 35);  // 35 cells/m, as in DP-SLAM 0.1.1
+
+class LaserLike : public SensorModel<PenetrationCell> {
+ public:
+  double logLikelihood(const Pose2& p, const MapView<PenetrationCell>& map) const override {
+    double ll = 0;
+    for (int b = 0; b < 180; ++b) {
+      const double a = p.theta_rad + (b - 90) * (M_PI / 180), ca = std::cos(a), sa = std::sin(a);
+      for (int k = 1; k <= 17; ++k) {
+        const double r = k * kLaserGrid.resolution();
+        const PenetrationCell* c = map.read(kLaserGrid.cellOf(p.x_m + r * ca, p.y_m + r * sa));
+        if (c && c->d_m > 0) ll -= c->h / c->d_m * 1e-3;
+      }
+    }
+    return ll;
+  }
+  void insert(const Pose2& p, MapUpdate<PenetrationCell>& map) const override {
+    for (int b = 0; b < 180; ++b) {
+      const double a = p.theta_rad + (b - 90) * (M_PI / 180), ca = std::cos(a), sa = std::sin(a);
+      for (int k = 1; k <= 17; ++k) {
+        const double r = k * kLaserGrid.resolution();
+        PenetrationCell& c = map.cell(kLaserGrid.cellOf(p.x_m + r * ca, p.y_m + r * sa));
+        c.d_m += static_cast<float>(kLaserGrid.resolution());
+        if (k == 17) c.h += 1;
+      }
+    }
+  }
+};
+
+// Odometry of a 20 m circle at 5 cm per step.
+Pose2 circleStep() { return {0.05, 0, 0.05 / (20.0 / (2 * M_PI))}; }
+
+std::size_t residentBytes() {
+  std::ifstream f("/proc/self/statm");
+  std::size_t pages = 0, resident = 0;
+  f >> pages >> resident;
+  return resident * 4096;
+}
+
+template <class Cell, class Sensor>
+void stepBenchmark(benchmark::State& state, std::size_t warmup_steps) {
+  FilterOptions opt;
+  opt.particles = static_cast<std::size_t>(state.range(0));
+  opt.resample_ess_fraction = 1.0;  // resample every step: the worst case for the tree
+  opt.resampling = ResamplingScheme::kSystematic;
+  ParticleFilter<Cell> pf(opt, {0, 0, 0});
+  BenchMotion motion;
+  Sensor sensor;
+  Rng rng(1);
+  for (std::size_t i = 0; i < warmup_steps; ++i) pf.processStep(circleStep(), motion, sensor, rng);
+  StepStats last;
+  for (auto _ : state) last = pf.processStep(circleStep(), motion, sensor, rng);
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(opt.particles));
+  state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()),
+                                                     benchmark::Counter::kIsRate);
+  state.counters["tree_nodes"] = static_cast<double>(last.tree_nodes);
+  state.counters["map_entries"] = static_cast<double>(last.map_entries);
+  state.counters["bytes_per_particle"] =
+      static_cast<double>(pf.map().memoryBytes()) / static_cast<double>(opt.particles);
+  state.counters["rss_MB"] = static_cast<double>(residentBytes()) / 1e6;
+}
+
+void BM_SonarStep(benchmark::State& s) { stepBenchmark<BinaryCell, SonarLike>(s, 20); }
+void BM_LaserStep(benchmark::State& s) { stepBenchmark<PenetrationCell, LaserLike>(s, 5); }
+// Flat in time: the same step after 100 and after 100,000 previous steps (1,000 particles).
+void BM_SonarStepAfter(benchmark::State& s) {
+  const auto warm = static_cast<std::size_t>(s.range(1));
+  stepBenchmark<BinaryCell, SonarLike>(s, warm);
+}
+
+}  // namespace
+
+BENCHMARK(BM_SonarStep)->RangeMultiplier(10)->Range(100, 100000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LaserStep)->RangeMultiplier(10)->Range(100, 10000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SonarStepAfter)
+    ->Args({1000, 100})
+    ->Args({1000, 100000})
+    ->Iterations(200)
+    ->Unit(benchmark::kMillisecond);
+
+BENCHMARK_MAIN();
