@@ -2,15 +2,17 @@
 
 #include "app/Config.h"
 
-#include <mrpt/io/CFileGZInputStream.h>
+#include <zlib.h>
 
+#include <unistd.h>
+#include <algorithm>
 #include <cerrno>
+#include <climits>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <unistd.h>
 
 namespace dpslam {
 namespace fs = std::filesystem;
@@ -21,10 +23,10 @@ std::string tempNameFor(const std::string& path) {
   return (p.parent_path() / ("." + p.filename().string() + ".tmp" + std::to_string(::getpid())))
       .string();
 }
+constexpr std::size_t kBlock = 1 << 16;
 }  // namespace
 
-void writeViaTemp(const std::string& path,
-                  const std::function<void(const std::string&)>& write) {
+void writeViaTemp(const std::string& path, const std::function<void(const std::string&)>& write) {
   const std::string tmp = tempNameFor(path);
   try {
     write(tmp);
@@ -62,18 +64,112 @@ void ensureDirectory(const std::string& dir) {
 }
 
 std::string readFileMaybeGz(const std::string& path) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) throw UserError(path + ": no such file");
-  mrpt::io::CFileGZInputStream in;
-  if (!in.open(path)) throw UserError(path + ": cannot open");
+  InputFile in(path);
   std::string out;
-  char buf[1 << 16];
+  char buf[kBlock];
   for (;;) {
-    const size_t n = in.Read(buf, sizeof(buf));
+    const std::size_t n = in.read(buf, sizeof(buf));
     if (n == 0) break;
     out.append(buf, n);
   }
   return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// InputFile
+
+InputFile::InputFile(const std::string& path) : path_(path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw UserError(path + ": no such file");
+  if (fs::is_directory(path, ec)) throw UserError(path + ": is a folder, not a file");
+  gzFile f = gzopen(path.c_str(), "rb");
+  if (!f) throw UserError(path + ": cannot open: " + std::strerror(errno ? errno : EIO));
+  gzbuffer(f, 1 << 17);
+  gz_ = f;
+}
+
+InputFile::~InputFile() {
+  if (gz_) gzclose_r(static_cast<gzFile>(gz_));
+}
+
+bool InputFile::fill(std::size_t min_bytes) {
+  while (end_ - begin_ < min_bytes && !eof_) {
+    if (begin_ > 0) {  // compact
+      std::memmove(buf_.data(), buf_.data() + begin_, end_ - begin_);
+      end_ -= begin_;
+      begin_ = 0;
+    }
+    const std::size_t want = std::max(kBlock, min_bytes);
+    if (buf_.size() < end_ + want) buf_.resize(end_ + want);
+    auto f = static_cast<gzFile>(gz_);
+    const int n = gzread(f, buf_.data() + end_, static_cast<unsigned>(want));
+    int err = Z_OK;
+    const char* msg = gzerror(f, &err);
+    if (n < 0 || (err != Z_OK && err != Z_BUF_ERROR)) {
+      if (err == Z_ERRNO) throw UserError(path_ + ": read error: " + std::strerror(errno));
+      throw UserError(path_ + ": corrupt gzip data (" + (msg ? msg : "zlib error") + ")");
+    }
+    end_ += static_cast<std::size_t>(n);
+    if (n == 0) {
+      // zlib: Z_BUF_ERROR at the end means the input ended in the middle of a gzip stream.
+      if (err == Z_BUF_ERROR)
+        throw UserError(path_ + ": truncated gzip file (unexpected end of compressed data)");
+      eof_ = true;
+    }
+  }
+  return end_ - begin_ >= min_bytes;
+}
+
+std::size_t InputFile::read(void* out, std::size_t n) {
+  std::size_t done = 0;
+  auto* dst = static_cast<char*>(out);
+  while (done < n) {
+    if (begin_ == end_ && !fill(1)) break;
+    const std::size_t k = std::min(n - done, end_ - begin_);
+    std::memcpy(dst + done, buf_.data() + begin_, k);
+    begin_ += k;
+    done += k;
+  }
+  consumed_ += done;
+  return done;
+}
+
+bool InputFile::getline(std::string& line) {
+  line.clear();
+  for (;;) {
+    if (begin_ == end_ && !fill(1)) {
+      if (line.empty()) return false;
+      break;
+    }
+    const char* start = buf_.data() + begin_;
+    const auto* nl = static_cast<const char*>(std::memchr(start, '\n', end_ - begin_));
+    if (nl) {
+      const auto k = static_cast<std::size_t>(nl - start);
+      line.append(start, k);
+      begin_ += k + 1;
+      consumed_ += k + 1;
+      break;
+    }
+    line.append(start, end_ - begin_);
+    consumed_ += end_ - begin_;
+    begin_ = end_;
+  }
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  return true;
+}
+
+bool InputFile::atEnd() {
+  return !fill(1);
+}
+
+std::string InputFile::peek(std::size_t n) {
+  fill(n);
+  return std::string(buf_.data() + begin_, std::min(n, end_ - begin_));
+}
+
+bool InputFile::compressed() {
+  fill(1);
+  return gzdirect(static_cast<gzFile>(gz_)) == 0;
 }
 
 }  // namespace dpslam

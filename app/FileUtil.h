@@ -1,9 +1,16 @@
 #pragma once
-/// Writing outputs safely: every file goes to a temporary name first, then is renamed, so a
-/// failure never leaves a half-written file under its final name.
+/// Writing outputs safely and reading inputs strictly.
+///
+/// Every output goes to a temporary name first, then is renamed, so a failure never leaves a
+/// half-written file under its final name. Inputs are read through zlib, which reads plain files
+/// as they are and gzip files decompressed; unlike MRPT's CFileGZInputStream (which returns 0,
+/// i.e. "end of file", on corrupt data) a truncated or corrupt gzip stream is an error.
 
+#include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace dpslam {
 
@@ -18,7 +25,45 @@ void writeViaTemp(const std::string& path, const std::function<void(const std::s
 /// Creates a folder (and parents). Throws UserError if impossible or not writable.
 void ensureDirectory(const std::string& dir);
 
-/// Reads a whole file (transparently gunzipping `.gz`). Throws UserError naming the path.
+/// Reads a whole file, gunzipping it if its content is gzip (whatever its name). Throws
+/// UserError naming the path if it is missing, unreadable, or a truncated/corrupt gzip file.
 std::string readFileMaybeGz(const std::string& path);
+
+/// Sequential reader of a plain or gzip-compressed file (detected by content). Reads in blocks,
+/// so a large log is never held in memory as a whole. Non-copyable: owns the zlib handle.
+class InputFile {
+ public:
+  /// Opens `path`; throws UserError if it is missing or cannot be opened.
+  explicit InputFile(const std::string& path);
+  ~InputFile();
+  InputFile(const InputFile&) = delete;
+  InputFile& operator=(const InputFile&) = delete;
+
+  /// Reads up to `n` bytes into `buf`; returns fewer only at the end of the data, 0 once the
+  /// data is exhausted. Throws UserError "PATH: ..." on a read error, corrupt or truncated gzip.
+  std::size_t read(void* buf, std::size_t n);
+  /// Reads the next line (without the '\n' and a trailing '\r'); false at the end of the data.
+  /// A last line without '\n' is returned too.
+  bool getline(std::string& line);
+  /// True if no byte is left (reads ahead one block if needed; the block is not lost).
+  bool atEnd();
+  /// Up to `n` bytes from the current position without consuming them.
+  std::string peek(std::size_t n);
+  /// True if the file is gzip-compressed (known after the first read or peek).
+  bool compressed();
+  /// Number of decompressed bytes consumed so far.
+  std::uint64_t position() const { return consumed_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  bool fill(std::size_t min_bytes);  // ensures >= min_bytes buffered unless at the end
+  std::string path_;
+  void* gz_ = nullptr;  // gzFile, opaque here so zlib.h stays out of this header
+  std::vector<char> buf_;
+  std::size_t begin_ = 0;  // first unconsumed byte in buf_
+  std::size_t end_ = 0;    // one past the last valid byte in buf_
+  bool eof_ = false;       // zlib reported the clean end of the data
+  std::uint64_t consumed_ = 0;
+};
 
 }  // namespace dpslam

@@ -116,8 +116,9 @@ NodeId AncestryTree::mergeWithOnlyChild(NodeId parent, PruneListener& listener,
   } else {
     c.path = std::move(p.path);
     c.parent = p.parent;
-    if (c.parent != kNoNode) std::replace(nodes_[c.parent].children.begin(),
-                                          nodes_[c.parent].children.end(), parent, child);
+    if (c.parent != kNoNode)
+      std::replace(nodes_[c.parent].children.begin(), nodes_[c.parent].children.end(), parent,
+                   child);
     if (root_ == parent) root_ = child;
     release(parent);
   }
@@ -132,7 +133,8 @@ void AncestryTree::prune(const std::vector<NodeId>& old_leaves, std::vector<Node
   for (std::size_t i = 0; i < leaves.size(); ++i) {
     if (!valid(leaves[i]) || !nodes_[leaves[i]].children.empty())
       throw InvalidArgument("AncestryTree::prune: a particle's node is not a live leaf");
-    if (is_leaf[leaves[i]]) throw InvalidArgument("AncestryTree::prune: two particles share a node");
+    if (is_leaf[leaves[i]])
+      throw InvalidArgument("AncestryTree::prune: two particles share a node");
     is_leaf[leaves[i]] = 1;
     leaf_slot_[leaves[i]] = static_cast<int64_t>(i);
   }

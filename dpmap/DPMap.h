@@ -74,7 +74,20 @@ class DPMap final : private PruneListener {
   Cell& write(NodeId node, CellIndex c, bool* was_unknown = nullptr) {
     if (!tree_.valid(node)) throw InvalidArgument("DPMap::write: invalid node");
     Entries& e = grid_.at(c);
-    if (auto* own = ObservationMap<Cell>::findEntry(e, node)) {
+    // While a fresh node writes its scan with no other node writing in between (how sensor
+    // models insert), its entry in a cell, if any, is the cell's last one: no scan needed.
+    if (node != writer_) {
+      ++write_epoch_;
+      writer_ = node;
+    }
+    if (start_epoch_.size() <= node) start_epoch_.resize(tree_.capacity(), 0);
+    if (tree_.node(node).cells.empty()) start_epoch_[node] = write_epoch_;
+    if (start_epoch_[node] == write_epoch_) {
+      if (!e.empty() && e.back().node == node) {
+        if (was_unknown) *was_unknown = false;
+        return e.back().value;
+      }
+    } else if (auto* own = ObservationMap<Cell>::findEntry(e, node)) {
       if (was_unknown) *was_unknown = false;
       return own->value;
     }
@@ -122,6 +135,9 @@ class DPMap final : private PruneListener {
   /// Makes the tree minimal (see AncestryTree::prune) and keeps the cells consistent.
   void prune(const std::vector<NodeId>& old_leaves, std::vector<NodeId>& leaves,
              PruneReport* report = nullptr) {
+    // Merges move entries anywhere in a cell: no node may use the fast path across a prune.
+    ++write_epoch_;
+    writer_ = kNoNode;
     tree_.prune(old_leaves, leaves, *this, report);
   }
 
@@ -173,6 +189,9 @@ class DPMap final : private PruneListener {
 
   AncestryTree tree_;
   ObservationMap<Cell> grid_;
+  NodeId writer_ = kNoNode;            // node of the last write()
+  uint64_t write_epoch_ = 1;           // +1 whenever the writer changes or the tree is pruned
+  std::vector<uint64_t> start_epoch_;  // epoch in which a fresh node began writing
   std::size_t entry_count_ = 0;
   // Ancestry index (mutable: rebuilt lazily by const readers' preparation step).
   mutable std::vector<uint32_t> pre_, end_, stamp_;

@@ -105,7 +105,8 @@ class ObservationMap {
     Entries cells[kTileSize * kTileSize];
   };
   static std::size_t local(CellIndex c) {
-    return static_cast<std::size_t>(((c.y & (kTileSize - 1)) << kTileBits) | (c.x & (kTileSize - 1)));
+    return static_cast<std::size_t>(((c.y & (kTileSize - 1)) << kTileBits) |
+                                    (c.x & (kTileSize - 1)));
   }
   bool inBounds(int32_t tx, int32_t ty) const {
     return tx >= tx0_ && ty >= ty0_ && tx < tx0_ + tw_ && ty < ty0_ + th_;
@@ -124,7 +125,8 @@ class ObservationMap {
     int64_t y0 = tiles_.empty() ? ty : std::min<int64_t>(ty0_, ty);
     int64_t x1 = tiles_.empty() ? tx + 1 : std::max<int64_t>(int64_t{tx0_} + tw_, int64_t{tx} + 1);
     int64_t y1 = tiles_.empty() ? ty + 1 : std::max<int64_t>(int64_t{ty0_} + th_, int64_t{ty} + 1);
-    const int64_t mx = std::max<int64_t>(4, (x1 - x0) / 2), my = std::max<int64_t>(4, (y1 - y0) / 2);
+    const int64_t mx = std::max<int64_t>(4, (x1 - x0) / 2),
+                  my = std::max<int64_t>(4, (y1 - y0) / 2);
     if (tx < tx0_ || tiles_.empty()) x0 -= mx;
     if (tx >= tx0_ + tw_ || tiles_.empty()) x1 += mx;
     if (ty < ty0_ || tiles_.empty()) y0 -= my;

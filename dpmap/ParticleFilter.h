@@ -17,11 +17,11 @@
 namespace dpmap {
 
 struct FilterOptions {
-  std::size_t particles = 100;            ///< P, the number of particles (maps) kept
-  std::size_t proposals_per_particle = 1; ///< K samples drawn from each particle per step
-  double resample_ess_fraction = 0.5;     ///< resample when ESS < fraction * P (1 = always)
+  std::size_t particles = 100;             ///< P, the number of particles (maps) kept
+  std::size_t proposals_per_particle = 1;  ///< K samples drawn from each particle per step
+  double resample_ess_fraction = 0.5;      ///< resample when ESS < fraction * P (1 = always)
   ResamplingScheme resampling = ResamplingScheme::kMultinomial;
-  std::size_t threads = 1;                ///< weighting threads (0 = one per core)
+  std::size_t threads = 1;  ///< weighting threads (0 = one per core)
 
   void validate() const {
     if (particles == 0) throw InvalidArgument("filter: the number of particles must be >= 1");
@@ -112,8 +112,8 @@ class ParticleFilter {
     // 3. Normalise in log space; 4. resample when the effective sample size is low (§4.3).
     normalizeLogWeights(log_w_, w_);
     st.ess = effectiveSampleSize(w_);
-    const std::size_t best = static_cast<std::size_t>(
-        std::max_element(log_w_.begin(), log_w_.end()) - log_w_.begin());
+    const std::size_t best =
+        static_cast<std::size_t>(std::max_element(log_w_.begin(), log_w_.end()) - log_w_.begin());
     st.best_log_likelihood = log_w_[best];
     st.resampled = K > 1 || st.ess < opt_.resample_ess_fraction * static_cast<double>(P);
     if (st.resampled) {
@@ -135,7 +135,8 @@ class ParticleFilter {
     for (std::size_t i = 0; i < P; ++i) {
       const std::size_t j = ancestors_[i];
       const double lw = st.resampled ? uniform : std::log(w_[j]);
-      const NodeId node = map_.tree().addChild(particles_[j / K].node, proposals_[j], lw, generation_);
+      const NodeId node =
+          map_.tree().addChild(particles_[j / K].node, proposals_[j], lw, generation_);
       NodeMapUpdate<Cell> update(map_, node);
       sensor.insert(proposals_[j], update);
       next_[i] = {proposals_[j], lw, node};

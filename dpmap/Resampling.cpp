@@ -17,10 +17,14 @@ ResamplingScheme parseResamplingScheme(const std::string& name) {
 
 const char* toString(ResamplingScheme s) {
   switch (s) {
-    case ResamplingScheme::kMultinomial: return "multinomial";
-    case ResamplingScheme::kSystematic: return "systematic";
-    case ResamplingScheme::kStratified: return "stratified";
-    case ResamplingScheme::kResidual: return "residual";
+    case ResamplingScheme::kMultinomial:
+      return "multinomial";
+    case ResamplingScheme::kSystematic:
+      return "systematic";
+    case ResamplingScheme::kStratified:
+      return "stratified";
+    case ResamplingScheme::kResidual:
+      return "residual";
   }
   return "?";
 }
@@ -88,7 +92,8 @@ std::vector<std::size_t> resample(ResamplingScheme scheme, const std::vector<dou
     case ResamplingScheme::kSystematic: {
       std::vector<double> u(n);
       const double u0 = rng.uniform();
-      for (std::size_t k = 0; k < n; ++k) u[k] = (static_cast<double>(k) + u0) / static_cast<double>(n);
+      for (std::size_t k = 0; k < n; ++k)
+        u[k] = (static_cast<double>(k) + u0) / static_cast<double>(n);
       return fromSortedPoints(w, u);
     }
     case ResamplingScheme::kStratified: {

@@ -84,7 +84,9 @@ class LaserLike : public SensorModel<PenetrationCell> {
 };
 
 // Odometry of a 20 m circle at 5 cm per step.
-Pose2 circleStep() { return {0.05, 0, 0.05 / (20.0 / (2 * M_PI))}; }
+Pose2 circleStep() {
+  return {0.05, 0, 0.05 / (20.0 / (2 * M_PI))};
+}
 
 std::size_t residentBytes() {
   std::ifstream f("/proc/self/statm");
@@ -107,8 +109,8 @@ void stepBenchmark(benchmark::State& state, std::size_t warmup_steps) {
   StepStats last;
   for (auto _ : state) last = pf.processStep(circleStep(), motion, sensor, rng);
   state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(opt.particles));
-  state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()),
-                                                     benchmark::Counter::kIsRate);
+  state.counters["steps_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["tree_nodes"] = static_cast<double>(last.tree_nodes);
   state.counters["map_entries"] = static_cast<double>(last.map_entries);
   state.counters["bytes_per_particle"] =
@@ -116,8 +118,12 @@ void stepBenchmark(benchmark::State& state, std::size_t warmup_steps) {
   state.counters["rss_MB"] = static_cast<double>(residentBytes()) / 1e6;
 }
 
-void BM_SonarStep(benchmark::State& s) { stepBenchmark<BinaryCell, SonarLike>(s, 20); }
-void BM_LaserStep(benchmark::State& s) { stepBenchmark<PenetrationCell, LaserLike>(s, 5); }
+void BM_SonarStep(benchmark::State& s) {
+  stepBenchmark<BinaryCell, SonarLike>(s, 20);
+}
+void BM_LaserStep(benchmark::State& s) {
+  stepBenchmark<PenetrationCell, LaserLike>(s, 5);
+}
 // Flat in time: the same step after 100 and after 100,000 previous steps (1,000 particles).
 void BM_SonarStepAfter(benchmark::State& s) {
   const auto warm = static_cast<std::size_t>(s.range(1));

@@ -11,7 +11,9 @@ namespace {
 
 using Map = DPMap<BinaryCell>;
 
-Pose2 at(double x) { return {x, 0, 0}; }
+Pose2 at(double x) {
+  return {x, 0, 0};
+}
 
 void writeCell(Map& m, NodeId n, int x, BinaryCell::State s) {
   m.write(n, CellIndex{x, 0}).state = s;

@@ -14,8 +14,8 @@ namespace {
 
 struct Scenario {
   std::size_t particles;
-  int region;            // cells in [-region/2, region/2)^2 ...
-  int writes_per_node;   // ... receive this many random writes per new node
+  int region;           // cells in [-region/2, region/2)^2 ...
+  int writes_per_node;  // ... receive this many random writes per new node
   int generations;
   uint64_t seed;
 };
@@ -66,24 +66,30 @@ void runOracle(const Scenario& s) {
     for (std::size_t i = 0; i < s.particles; ++i) {
       next[i] = m.tree().addChild(leaves[anc[i]], {double(g), 0, 0}, 0, uint64_t(g));
       next_oracle[i] = oracle[anc[i]];
-      const int writes = static_cast<int>(rng() % (s.writes_per_node + 1));
-      for (int k = 0; k < writes; ++k) {
-        const CellIndex c = randomCell();
-        if (!seen.count(c)) {
-          seen[c] = true;
-          touched.push_back(c);
-        }
-        bool was_unknown = false;
-        Cell& v = m.write(next[i], c, &was_unknown);
-        // The new entry starts from what the particle inherited (or its own earlier write).
-        auto it = next_oracle[i].find(c);
-        ASSERT_EQ(was_unknown, it == next_oracle[i].end()) << "generation " << g;
-        if (it != next_oracle[i].end()) {
-          ASSERT_TRUE(v == it->second) << "generation " << g;
-        }
-        update(v, rng);
-        next_oracle[i][c] = v;
+    }
+    // Writes node by node (how sensor models insert), or interleaved across nodes.
+    std::vector<std::size_t> order;
+    for (std::size_t i = 0; i < s.particles; ++i)
+      for (int k = static_cast<int>(rng() % (s.writes_per_node + 1)); k > 0; --k)
+        order.push_back(i);
+    if (rng() % 2)
+      for (std::size_t k = order.size(); k > 1; --k) std::swap(order[k - 1], order[rng() % k]);
+    for (const std::size_t i : order) {
+      const CellIndex c = randomCell();
+      if (!seen.count(c)) {
+        seen[c] = true;
+        touched.push_back(c);
       }
+      bool was_unknown = false;
+      Cell& v = m.write(next[i], c, &was_unknown);
+      // The new entry starts from what the particle inherited (or its own earlier write).
+      auto it = next_oracle[i].find(c);
+      ASSERT_EQ(was_unknown, it == next_oracle[i].end()) << "generation " << g;
+      if (it != next_oracle[i].end()) {
+        ASSERT_TRUE(v == it->second) << "generation " << g;
+      }
+      update(v, rng);
+      next_oracle[i][c] = v;
     }
     const std::vector<NodeId> old = leaves;
     leaves = next;
@@ -100,8 +106,8 @@ void runOracle(const Scenario& s) {
           const Cell* got = m.read(leaves[i], c);
           const auto it = oracle[i].find(c);
           if (it == oracle[i].end()) {
-            ASSERT_EQ(got, nullptr) << "gen " << g << " particle " << i << " cell " << c.x
-                                    << "," << c.y;
+            ASSERT_EQ(got, nullptr)
+                << "gen " << g << " particle " << i << " cell " << c.x << "," << c.y;
           } else {
             ASSERT_NE(got, nullptr) << "gen " << g << " particle " << i;
             ASSERT_TRUE(*got == it->second) << "gen " << g << " particle " << i;

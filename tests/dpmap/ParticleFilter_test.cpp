@@ -94,7 +94,7 @@ TEST(ParticleFilter, TracksTheTruthOnAToyProblem) {
   const auto r = run(200, 1, 5, ResamplingScheme::kSystematic);
   double mean = 0;
   for (const auto& p : r.particles) mean += p.pose.x_m / r.particles.size();
-  EXPECT_NEAR(mean, 6.0, 0.05);  // dead reckoning alone would spread by ~0.2*6 = 1.2 m
+  EXPECT_NEAR(mean, 6.0, 0.05);        // dead reckoning alone would spread by ~0.2*6 = 1.2 m
   ASSERT_EQ(r.best_path.size(), 61u);  // generation 0 .. 60
   EXPECT_EQ(r.best_path.front().generation, 0u);
   EXPECT_EQ(r.best_path.back().generation, 60u);
@@ -113,7 +113,8 @@ TEST(ParticleFilter, SameSeedSameResult) {
 TEST(ParticleFilter, BitIdenticalForAnyThreadCount) {
   const auto one = run(64, 1, 21, ResamplingScheme::kStratified);
   for (std::size_t threads : {2u, 3u, 7u})
-    EXPECT_TRUE(samePoses(one.particles, run(64, threads, 21, ResamplingScheme::kStratified).particles))
+    EXPECT_TRUE(
+        samePoses(one.particles, run(64, threads, 21, ResamplingScheme::kStratified).particles))
         << threads << " threads";
 }
 

@@ -68,7 +68,8 @@ TEST(Resampling, LowVarianceSchemesAreExactForUniformWeights) {
 
 TEST(Resampling, NormalisesHugeNegativeLogWeightsWithoutUnderflow) {
   // 180 beams x thousands of particles give log-likelihoods far below log(DBL_MIN) = -708.
-  std::vector<double> lw = {-1e5, -1e5 - std::log(3.0), -2e5, -std::numeric_limits<double>::infinity()};
+  std::vector<double> lw = {-1e5, -1e5 - std::log(3.0), -2e5,
+                            -std::numeric_limits<double>::infinity()};
   std::vector<double> w;
   const double lz = normalizeLogWeights(lw, w);
   EXPECT_NEAR(w[0], 0.75, 1e-12);
@@ -83,11 +84,9 @@ TEST(Resampling, RejectsBadInput) {
   std::vector<double> w;
   EXPECT_THROW(normalizeLogWeights({}, w), InvalidArgument);
   EXPECT_THROW(normalizeLogWeights({0.0, std::nan("")}, w), InvalidArgument);
-  EXPECT_THROW(normalizeLogWeights({-std::numeric_limits<double>::infinity()}, w),
-               InvalidArgument);
+  EXPECT_THROW(normalizeLogWeights({-std::numeric_limits<double>::infinity()}, w), InvalidArgument);
   Rng rng(1);
-  EXPECT_THROW(resample(ResamplingScheme::kSystematic, {0.5, std::nan("")}, rng),
-               InvalidArgument);
+  EXPECT_THROW(resample(ResamplingScheme::kSystematic, {0.5, std::nan("")}, rng), InvalidArgument);
   EXPECT_THROW(resample(ResamplingScheme::kSystematic, {}, rng), InvalidArgument);
   EXPECT_THROW(parseResamplingScheme("bogus"), InvalidArgument);
   EXPECT_EQ(parseResamplingScheme("residual"), ResamplingScheme::kResidual);

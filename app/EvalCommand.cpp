@@ -1,0 +1,438 @@
+// `dpslam eval`: scores an estimated trajectory against a ground-truth trajectory (ATE, RPE) or
+// against benchmark relations (Kümmerle et al. 2009), and a map PNG against a ground-truth map.
+// Prints a table on stdout and optionally writes the same numbers as JSON.
+
+#include "app/Commands.h"
+#include "app/Config.h"
+#include "app/EvalIO.h"
+#include "app/EvalMetrics.h"
+#include "app/FileUtil.h"
+#include "app/Json.h"
+#include "app/Relations.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <optional>
+#include <string>
+#include <utility>
+
+namespace dpslam {
+namespace {
+
+constexpr double kRadToDeg = 57.295779513082320876798;  // 180 / pi
+
+const char* const kHelp =
+    R"(usage: dpslam eval [options]
+
+Scores a SLAM result against ground truth. Give at least one of:
+  --traj EST.tum --gt GT.tum            absolute and relative trajectory error
+  --traj EST.tum --relations F.relations
+                                        Kuemmerle et al. 2009 relation error
+  --map MAP.png --gt-map WORLD.png      occupancy map quality
+(--gt and --relations may be given together). Trajectories are TUM files
+'t x y z qx qy qz qw' (heading = yaw of the quaternion); '.gz' files are read
+transparently. Results are printed as a table; --json writes them as JSON too.
+
+trajectory options:
+  --traj FILE            estimated trajectory (TUM)
+  --gt FILE              ground-truth trajectory (TUM)
+  --tolerance-s S        timestamp matching tolerance in seconds: poses match
+                         their nearest neighbour in time if within S
+                         (default 0.01 with --gt, 0.001 with --relations)
+  --align                align the estimate to the ground truth first (least
+                         squares rigid 2D, no scale) for the ATE; off by
+                         default since both start at the same frame
+  --rpe-delta-s S        RPE over pose pairs S seconds apart (default 1)
+  --rpe-delta-m M        RPE over pose pairs M metres of ground-truth path
+                         apart (instead of --rpe-delta-s)
+
+relation options:
+  --relations FILE       relations 't1 t2 x y z roll pitch yaw' (true pose at
+                         t2 in the frame of the pose at t1)
+  --max-relation-dt S    use only relations with |t2 - t1| < S seconds (the
+                         others are counted as excluded)
+
+map options (pixels: < 100 occupied, > 200 free, otherwise unknown):
+  --map FILE             estimated map PNG
+  --gt-map FILE          ground-truth map PNG
+  --resolution M         metres per pixel of both images
+  --map-resolution M     metres per pixel of --map (overrides --resolution)
+  --gt-resolution M      metres per pixel of --gt-map (overrides --resolution)
+  --map-origin X Y       world position (m) of the lower-left corner of --map
+  --gt-origin X Y        world position (m) of the lower-left corner of
+                         --gt-map (both default 0 0; without any resolution
+                         the images are compared pixel by pixel)
+
+output:
+  --json FILE            also write the results as JSON (atomically)
+  --help                 this text
+)";
+
+struct EvalArgs {
+  std::string traj, gt, relations, map, gt_map, json;
+  bool align = false;
+  std::optional<double> tolerance_s, rpe_delta_s, rpe_delta_m, max_relation_dt_s;
+  std::optional<double> resolution_m, map_resolution_m, gt_resolution_m;
+  std::optional<std::pair<double, double>> map_origin_m, gt_origin_m;
+};
+
+double parseNumber(const std::string& option, const std::string& text) {
+  const char* s = text.c_str();
+  char* end = nullptr;
+  errno = 0;
+  const double v = std::strtod(s, &end);
+  if (end == s || *end != '\0' || !std::isfinite(v) || errno == ERANGE)
+    throw UserError(option + ": '" + text + "' is not a finite number");
+  return v;
+}
+
+double requirePositive(const std::string& option, double v) {
+  if (!(v > 0)) throw UserError(option + ": must be > 0, got " + Json::number(v));
+  return v;
+}
+
+EvalArgs parseArgs(const Args& args, bool& help) {
+  EvalArgs a;
+  help = false;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    std::string opt = args[i];
+    std::optional<std::string> inline_value;
+    if (opt.rfind("--", 0) == 0) {
+      const auto eq = opt.find('=');
+      if (eq != std::string::npos) {
+        inline_value = opt.substr(eq + 1);
+        opt = opt.substr(0, eq);
+      }
+    }
+    const auto value = [&](const char* what) -> std::string {
+      if (inline_value) return *inline_value;
+      if (i + 1 >= args.size()) throw UserError(opt + ": missing value (" + what + ")");
+      return args[++i];
+    };
+    const auto number = [&](const char* what) { return parseNumber(opt, value(what)); };
+    const auto point = [&]() {
+      if (inline_value) throw UserError(opt + ": expects two values X Y, not '=' syntax");
+      if (i + 2 >= args.size()) throw UserError(opt + ": missing value (X Y in metres)");
+      const double x = parseNumber(opt, args[++i]);
+      const double y = parseNumber(opt, args[++i]);
+      return std::make_pair(x, y);
+    };
+    if (opt == "--help" || opt == "-h") {
+      help = true;
+    } else if (opt == "--traj") {
+      a.traj = value("a TUM file");
+    } else if (opt == "--gt") {
+      a.gt = value("a TUM file");
+    } else if (opt == "--relations") {
+      a.relations = value("a .relations file");
+    } else if (opt == "--map") {
+      a.map = value("a PNG file");
+    } else if (opt == "--gt-map") {
+      a.gt_map = value("a PNG file");
+    } else if (opt == "--json") {
+      a.json = value("an output file");
+    } else if (opt == "--align") {
+      if (inline_value) throw UserError(opt + ": takes no value");
+      a.align = true;
+    } else if (opt == "--tolerance-s") {
+      a.tolerance_s = number("seconds");
+      if (!(*a.tolerance_s >= 0)) throw UserError(opt + ": must be >= 0");
+    } else if (opt == "--rpe-delta-s") {
+      a.rpe_delta_s = requirePositive(opt, number("seconds"));
+    } else if (opt == "--rpe-delta-m") {
+      a.rpe_delta_m = requirePositive(opt, number("metres"));
+    } else if (opt == "--max-relation-dt") {
+      a.max_relation_dt_s = requirePositive(opt, number("seconds"));
+    } else if (opt == "--resolution") {
+      a.resolution_m = requirePositive(opt, number("metres per pixel"));
+    } else if (opt == "--map-resolution") {
+      a.map_resolution_m = requirePositive(opt, number("metres per pixel"));
+    } else if (opt == "--gt-resolution") {
+      a.gt_resolution_m = requirePositive(opt, number("metres per pixel"));
+    } else if (opt == "--map-origin") {
+      a.map_origin_m = point();
+    } else if (opt == "--gt-origin") {
+      a.gt_origin_m = point();
+    } else if (opt.rfind("-", 0) == 0) {
+      throw UserError("unknown option '" + opt + "' (see 'dpslam eval --help')");
+    } else {
+      throw UserError("unexpected argument '" + opt + "' (see 'dpslam eval --help')");
+    }
+  }
+  if (help) return a;
+
+  const bool traj_mode = !a.gt.empty() || !a.relations.empty();
+  const bool map_mode = !a.map.empty() || !a.gt_map.empty();
+  if (!traj_mode && !map_mode && a.traj.empty())
+    throw UserError(
+        "nothing to evaluate: give --traj with --gt and/or --relations, or --map with --gt-map "
+        "(see 'dpslam eval --help')");
+  if (!a.traj.empty() && !traj_mode) throw UserError("--traj needs --gt or --relations");
+  if (traj_mode && a.traj.empty()) throw UserError("--gt and --relations need --traj");
+  if (map_mode && (a.map.empty() || a.gt_map.empty()))
+    throw UserError("--map and --gt-map must be given together");
+  if (a.gt.empty() && (a.align || a.rpe_delta_s || a.rpe_delta_m))
+    throw UserError("--align, --rpe-delta-s and --rpe-delta-m need --gt");
+  if (a.rpe_delta_s && a.rpe_delta_m)
+    throw UserError("give either --rpe-delta-s or --rpe-delta-m, not both");
+  if (a.relations.empty() && a.max_relation_dt_s)
+    throw UserError("--max-relation-dt needs --relations");
+  if (!map_mode && (a.resolution_m || a.map_resolution_m || a.gt_resolution_m || a.map_origin_m ||
+                    a.gt_origin_m))
+    throw UserError("--resolution, --map-resolution, --gt-resolution and the origins need --map");
+  if (map_mode && (a.map_origin_m || a.gt_origin_m) &&
+      !(a.resolution_m || (a.map_resolution_m && a.gt_resolution_m)))
+    throw UserError("--map-origin/--gt-origin need the resolution of both images (--resolution)");
+  if (map_mode && !a.resolution_m &&
+      (a.map_resolution_m.has_value() != a.gt_resolution_m.has_value()))
+    throw UserError(
+        "give the resolution of both images (--resolution, or both "
+        "--map-resolution and --gt-resolution)");
+  return a;
+}
+
+// ---- output helpers -------------------------------------------------------------------------
+
+std::string fmt(double v, const char* f = "%.6f") {
+  if (!std::isfinite(v)) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), f, v);
+  return buf;
+}
+
+Json toJson(const ErrorStats& s) {
+  return Json::object()
+      .set("count", s.count)
+      .set("rmse", s.rmse)
+      .set("mean", s.mean)
+      .set("median", s.median)
+      .set("std", s.std)
+      .set("min", s.min)
+      .set("max", s.max);
+}
+
+Json toJson(const MeanStd& m) {
+  return Json::object().set("mean", m.mean).set("std", m.std);
+}
+
+Json toJson(const dpmap::Pose2& p) {
+  return Json::object().set("x_m", p.x_m).set("y_m", p.y_m).set("theta_rad", p.theta_rad);
+}
+
+void printStatsHeader() {
+  std::printf("  %-24s %7s %10s %10s %10s %10s %10s %10s\n", "", "count", "rmse", "mean", "median",
+              "std", "min", "max");
+}
+
+void printStatsRow(const char* name, const ErrorStats& s) {
+  std::printf("  %-24s %7zu %10s %10s %10s %10s %10s %10s\n", name, s.count, fmt(s.rmse).c_str(),
+              fmt(s.mean).c_str(), fmt(s.median).c_str(), fmt(s.std).c_str(), fmt(s.min).c_str(),
+              fmt(s.max).c_str());
+}
+
+std::string stampRange(const std::vector<StampedPose>& p) {
+  return fmt(p.front().t_s, "%.6f") + " .. " + fmt(p.back().t_s, "%.6f");
+}
+
+// ---- the three evaluations ------------------------------------------------------------------
+
+Json evalTrajectory(const EvalArgs& a, const std::vector<StampedPose>& est) {
+  const auto gt = readTumTrajectory(a.gt);
+  AteOptions ate_opt;
+  ate_opt.tolerance_s = a.tolerance_s.value_or(0.01);
+  ate_opt.align = a.align;
+  const AteResult ate = computeAte(est, gt, ate_opt);
+  if (ate.matched == 0)
+    throw UserError(a.traj + ": none of its " + std::to_string(est.size()) +
+                    " poses matches a pose of " + a.gt + " within " +
+                    Json::number(ate_opt.tolerance_s) + " s (stamps " + stampRange(est) + " vs " +
+                    stampRange(gt) + ")");
+  RpeOptions rpe_opt;
+  rpe_opt.tolerance_s = ate_opt.tolerance_s;
+  if (a.rpe_delta_m) {
+    rpe_opt.unit = RpeDelta::Metres;
+    rpe_opt.delta = *a.rpe_delta_m;
+  } else {
+    rpe_opt.unit = RpeDelta::Seconds;
+    rpe_opt.delta = a.rpe_delta_s.value_or(1.0);
+  }
+  const RpeResult rpe = computeRpe(est, gt, rpe_opt);
+  const char* unit = rpe_opt.unit == RpeDelta::Metres ? "m" : "s";
+
+  std::printf("trajectory %s (%zu poses) vs ground truth %s (%zu poses)\n", a.traj.c_str(),
+              est.size(), a.gt.c_str(), gt.size());
+  std::printf("  matched %zu estimated / %zu ground-truth poses within %s s; alignment: %s\n",
+              ate.matched, ate.matched, Json::number(ate_opt.tolerance_s).c_str(),
+              a.align ? ("x " + fmt(ate.alignment.x_m) + " m, y " + fmt(ate.alignment.y_m) +
+                         " m, theta " + fmt(ate.alignment.theta_rad * kRadToDeg) + " deg")
+                            .c_str()
+                      : "none");
+  printStatsHeader();
+  printStatsRow("ATE translation [m]", ate.translation_m);
+  printStatsRow("ATE rotation [deg]", ate.rotation_deg);
+  const std::string rt = "RPE translation [m]", rr = "RPE rotation [deg]";
+  printStatsRow(rt.c_str(), rpe.translation_m);
+  printStatsRow(rr.c_str(), rpe.rotation_deg);
+  std::printf("  RPE over pose pairs %s %s apart: %zu pairs%s\n",
+              Json::number(rpe_opt.delta).c_str(), unit, rpe.pairs,
+              rpe.pairs ? "" : " (trajectory shorter than the RPE step)");
+
+  Json j = Json::object();
+  j.set("gt", a.gt)
+      .set("tolerance_s", ate_opt.tolerance_s)
+      .set("est_poses", est.size())
+      .set("gt_poses", gt.size())
+      .set("matched_est", ate.matched)
+      .set("matched_gt", ate.matched)
+      .set("aligned", a.align)
+      .set("alignment", toJson(ate.alignment));
+  j["ate"]
+      .set("translation_m", toJson(ate.translation_m))
+      .set("rotation_deg", toJson(ate.rotation_deg));
+  j["rpe"]
+      .set("delta", rpe_opt.delta)
+      .set("delta_unit", unit)
+      .set("pairs", rpe.pairs)
+      .set("translation_m", toJson(rpe.translation_m))
+      .set("rotation_deg", toJson(rpe.rotation_deg));
+  return j;
+}
+
+Json evalRelations(const EvalArgs& a, const std::vector<StampedPose>& est) {
+  const auto rels = readRelations(a.relations);
+  RelationsOptions opt;
+  opt.tolerance_s = a.tolerance_s.value_or(0.001);
+  if (a.max_relation_dt_s) opt.max_relation_dt_s = *a.max_relation_dt_s;
+  const RelationsResult r = computeRelationsError(est, rels, opt);
+  if (r.used == 0) {
+    if (r.unmatched == 0)
+      throw UserError(a.relations + ": all " + std::to_string(r.relations) +
+                      " relations span --max-relation-dt " + Json::number(opt.max_relation_dt_s) +
+                      " s or more");
+    const Relation& f = rels[r.first_unmatched];
+    throw UserError(a.relations + ": none of the " + std::to_string(r.unmatched) +
+                    " relations matches poses of " + a.traj + " within " +
+                    Json::number(opt.tolerance_s) + " s (first: line " + std::to_string(f.line) +
+                    ", t1 " + fmt(f.t1_s) + ", t2 " + fmt(f.t2_s) + "; trajectory stamps " +
+                    stampRange(est) + ")");
+  }
+  std::printf("relations %s: %zu relations, %zu used, %zu unmatched (tolerance %s s)",
+              a.relations.c_str(), r.relations, r.used, r.unmatched,
+              Json::number(opt.tolerance_s).c_str());
+  if (a.max_relation_dt_s)
+    std::printf(", %zu excluded (|t2 - t1| >= %s s)", r.excluded_dt,
+                Json::number(*a.max_relation_dt_s).c_str());
+  std::printf("\n");
+  if (r.unmatched) {
+    const Relation& f = rels[r.first_unmatched];
+    std::printf("  warning: %zu relations have a stamp not in %s (first: line %zu)\n", r.unmatched,
+                a.traj.c_str(), f.line);
+  }
+  std::printf("  %-24s %12s %12s %12s\n", "", "mean", "std", "max");
+  std::printf("  %-24s %12s %12s %12s\n", "translation [m]", fmt(r.translation_m.mean).c_str(),
+              fmt(r.translation_m.std).c_str(), fmt(r.max_translation_m).c_str());
+  std::printf("  %-24s %12s %12s\n", "translation^2 [m^2]", fmt(r.translation_sq_m2.mean).c_str(),
+              fmt(r.translation_sq_m2.std).c_str());
+  std::printf("  %-24s %12s %12s %12s\n", "rotation [deg]", fmt(r.rotation_deg.mean).c_str(),
+              fmt(r.rotation_deg.std).c_str(), fmt(r.max_rotation_deg).c_str());
+  std::printf("  %-24s %12s %12s\n", "rotation^2 [deg^2]", fmt(r.rotation_sq_deg2.mean).c_str(),
+              fmt(r.rotation_sq_deg2.std).c_str());
+
+  Json j = Json::object();
+  j.set("file", a.relations)
+      .set("tolerance_s", opt.tolerance_s)
+      .set("max_relation_dt_s", a.max_relation_dt_s ? Json(*a.max_relation_dt_s) : Json())
+      .set("relations", r.relations)
+      .set("used", r.used)
+      .set("unmatched", r.unmatched)
+      .set("excluded_dt", r.excluded_dt)
+      .set("translation_m", toJson(r.translation_m))
+      .set("translation_sq_m2", toJson(r.translation_sq_m2))
+      .set("rotation_deg", toJson(r.rotation_deg))
+      .set("rotation_sq_deg2", toJson(r.rotation_sq_deg2))
+      .set("max_translation_m", r.max_translation_m)
+      .set("max_rotation_deg", r.max_rotation_deg);
+  return j;
+}
+
+Json evalMap(const EvalArgs& a) {
+  // Without any resolution both images are taken as the same pixel grid (unit cells).
+  const double map_res = a.map_resolution_m.value_or(a.resolution_m.value_or(1.0));
+  const double gt_res = a.gt_resolution_m.value_or(a.resolution_m.value_or(1.0));
+  const auto mo = a.map_origin_m.value_or(std::make_pair(0.0, 0.0));
+  const auto go = a.gt_origin_m.value_or(std::make_pair(0.0, 0.0));
+  const OccupancyImage est = readOccupancyPng(a.map, map_res, mo.first, mo.second);
+  const OccupancyImage gt = readOccupancyPng(a.gt_map, gt_res, go.first, go.second);
+  const MapScore s = compareMaps(est, gt);
+  std::printf("map %s (%dx%d) vs ground truth %s (%dx%d)\n", a.map.c_str(), est.width, est.height,
+              a.gt_map.c_str(), gt.width, gt.height);
+  std::printf("  cells known in both      %zu of %zu (gt known %zu, map known %zu)\n", s.known_both,
+              s.gt_cells, s.gt_known, s.est_known);
+  std::printf("  occupied/free agreement  %s\n", fmt(s.agreement).c_str());
+  std::printf("  occupied precision       %s (%zu of %zu)\n", fmt(s.precision).c_str(),
+              s.true_occupied, s.true_occupied + s.false_occupied);
+  std::printf("  occupied recall          %s (%zu of %zu)\n", fmt(s.recall).c_str(),
+              s.true_occupied, s.true_occupied + s.missed_occupied);
+  std::printf("  walls recovered (1 cell) %s (%zu of %zu)\n", fmt(s.wall_recovery).c_str(),
+              s.walls_recovered, s.walls);
+
+  Json j = Json::object();
+  j.set("map", a.map)
+      .set("gt_map", a.gt_map)
+      .set("map_resolution_m", a.map_resolution_m || a.resolution_m ? Json(map_res) : Json())
+      .set("gt_resolution_m", a.gt_resolution_m || a.resolution_m ? Json(gt_res) : Json())
+      .set("map_origin_m", Json::array({mo.first, mo.second}))
+      .set("gt_origin_m", Json::array({go.first, go.second}))
+      .set("gt_cells", s.gt_cells)
+      .set("gt_known", s.gt_known)
+      .set("map_known", s.est_known)
+      .set("known_both", s.known_both)
+      .set("agree", s.agree)
+      .set("agreement", s.agreement)
+      .set("true_occupied", s.true_occupied)
+      .set("false_occupied", s.false_occupied)
+      .set("missed_occupied", s.missed_occupied)
+      .set("true_free", s.true_free)
+      .set("precision", s.precision)
+      .set("recall", s.recall)
+      .set("walls", s.walls)
+      .set("walls_recovered", s.walls_recovered)
+      .set("wall_recovery", s.wall_recovery);
+  return j;
+}
+
+}  // namespace
+
+int evalCommand(const Args& args) {
+  bool help = false;
+  const EvalArgs a = parseArgs(args, help);
+  if (help) {
+    std::fputs(kHelp, stdout);
+    return 0;
+  }
+  Json report = Json::object();
+  report.set("command", "eval");
+  if (!a.traj.empty()) {
+    const auto est = readTumTrajectory(a.traj);
+    report.set("trajectory", a.traj).set("trajectory_poses", est.size());
+    Json traj_report, rel_report;
+    if (!a.gt.empty()) traj_report = evalTrajectory(a, est);
+    if (!a.relations.empty()) {
+      if (!a.gt.empty()) std::printf("\n");
+      rel_report = evalRelations(a, est);
+    }
+    if (!traj_report.isNull()) report.set("ground_truth", std::move(traj_report));
+    if (!rel_report.isNull()) report.set("relations", std::move(rel_report));
+  }
+  if (!a.map.empty()) {
+    if (!a.traj.empty()) std::printf("\n");
+    report.set("map", evalMap(a));
+  }
+  if (!a.json.empty()) writeFileAtomic(a.json, report.dump(2));
+  std::fflush(stdout);
+  return 0;
+}
+
+}  // namespace dpslam

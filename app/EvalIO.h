@@ -1,0 +1,47 @@
+#pragma once
+/// Input readers of `dpslam eval`: TUM trajectories, map PNGs, and the strict line parser they
+/// share with Relations.cpp.
+
+#include "app/EvalMetrics.h"
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace dpslam {
+
+/// Parses one data line into exactly `columns` finite numbers. Returns an empty vector for a
+/// blank line or a comment ('#' as first non-blank character). Throws UserError
+/// "ORIGIN:LINE: ..." naming the problem (`what` describes the expected columns).
+std::vector<double> parseNumberLine(const std::string& line, const std::string& origin,
+                                    std::size_t line_no, std::size_t columns, const char* what);
+
+/// Calls `fn(line, line_no)` for every line of `text` (1-based numbers, '\r' stripped).
+template <class Fn>
+void forEachLine(const std::string& text, Fn&& fn) {
+  std::size_t pos = 0, line_no = 0;
+  while (pos < text.size()) {
+    std::size_t end = text.find('\n', pos);
+    if (end == std::string::npos) end = text.size();
+    std::size_t len = end - pos;
+    if (len > 0 && text[pos + len - 1] == '\r') --len;
+    fn(text.substr(pos, len), ++line_no);
+    pos = end + 1;
+  }
+}
+
+/// Reads a TUM trajectory (`t x y z qx qy qz qw` per line; gzip allowed) as planar poses: the
+/// heading is the yaw of the quaternion, which must be of unit length within 1e-3. Timestamps must
+/// increase strictly. Throws UserError
+/// "FILE:LINE: ..." for a bad line and "FILE: ..." for an unreadable or empty file.
+std::vector<StampedPose> readTumTrajectory(const std::string& path);
+
+/// Parses TUM text; `origin` names it in errors.
+std::vector<StampedPose> parseTumTrajectory(const std::string& text, const std::string& origin);
+
+/// Reads a map PNG (any depth/channels, converted to 8-bit gray) and classifies its pixels with
+/// classifyGray. Throws UserError naming the path if it cannot be read.
+OccupancyImage readOccupancyPng(const std::string& path, double resolution_m, double origin_x_m,
+                                double origin_y_m);
+
+}  // namespace dpslam

@@ -1,0 +1,165 @@
+#include "app/RunSupport.h"
+
+#include "app/LogReader.h"
+
+#include <unistd.h>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+namespace dpslam {
+namespace fs = std::filesystem;
+
+namespace {
+std::string relativeTo(const std::string& config_path, const std::string& p) {
+  if (p.empty() || fs::path(p).is_absolute()) return p;
+  return (fs::path(config_path).parent_path() / p).lexically_normal().string();
+}
+}  // namespace
+
+RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
+  RunSettings s;
+  s.log_path = relativeTo(config_path, cfg.requireString("input", "log"));
+  s.format = cfg.getChoice("input", "format", "auto", {"auto", "rawlog", "carmen", "dpslam"});
+  s.max_steps = static_cast<std::size_t>(cfg.getInt("input", "max_steps", 0, 0, 1L << 40));
+  s.sensor = cfg.getChoice("input", "sensor", "auto", {"auto", "sonar", "laser"});
+  s.laser_max_range_m = cfg.getDouble("input", "laser_max_range_m", 0, 0, 1e4);
+  s.sonar_max_range_m = cfg.getDouble("input", "sonar_max_range_m", 0, 0, 1e4);
+
+  s.filter.particles =
+      static_cast<std::size_t>(cfg.getInt("filter", "particles", 100, 1, 10000000));
+  s.filter.proposals_per_particle =
+      static_cast<std::size_t>(cfg.getInt("filter", "proposals_per_particle", 1, 1, 1000));
+  s.filter.resampling = dpmap::parseResamplingScheme(
+      cfg.getChoice("filter", "resampling", "systematic",
+                    {"multinomial", "systematic", "stratified", "residual"}));
+  s.filter.resample_ess_fraction = cfg.getDouble("filter", "resample_ess_fraction", 0.5, 0, 1);
+  s.filter.threads = static_cast<std::size_t>(cfg.getInt("filter", "threads", 0, 0, 1024));
+  s.seed = static_cast<uint64_t>(cfg.getInt("filter", "seed", 1, 0, (1L << 62)));
+  s.initial_pose_from_odometry =
+      cfg.getChoice("filter", "initial_pose", "odometry", {"odometry", "zero"}) == "odometry";
+
+  s.sensor_model =
+      cfg.getChoice("sensor", "model", "penetration", {"thesis-binary", "penetration"});
+  const double default_res = s.sensor_model == "thesis-binary" ? 0.01 : 1.0 / 35;
+  s.resolution_m = cfg.getDouble("sensor", "resolution_m", default_res, 1e-4, 100);
+  if (s.sensor_model == "thesis-binary") {
+    s.thesis.resolution_m = s.resolution_m;
+    s.thesis.window_cells = static_cast<int>(cfg.getInt("sensor", "window_cells", 5, 0, 1000));
+    s.thesis.sigma_m = cfg.getDouble("sensor", "sigma_m", 0.053, 1e-6, 100);
+  } else {
+    auto& p = s.penetration;
+    p.resolution_m = s.resolution_m;
+    p.sigma_m = cfg.getDouble("sensor", "sigma_m", p.sigma_m, 1e-6, 100);
+    p.unknown_stop_per_m =
+        cfg.getDouble("sensor", "unknown_stop_per_m", p.unknown_stop_per_m, 1e-6, 1e6);
+    p.outlier_probability =
+        cfg.getDouble("sensor", "outlier_probability", p.outlier_probability, 0, 0.999);
+    p.beam_stride = static_cast<std::size_t>(cfg.getInt("sensor", "beam_stride", 1, 1, 10000));
+    p.cone_rays = static_cast<int>(cfg.getInt("sensor", "cone_rays", 1, 1, 64));
+    p.trace_margin_sigmas = cfg.getDouble("sensor", "trace_margin_sigmas", 3.0, 0, 20);
+  }
+
+  s.out_dir = cfg.getString("output", "dir", "out/" + fs::path(config_path).stem().string());
+  s.export_resolution_m = cfg.getDouble("output", "export_resolution_m", 0, 0, 100);
+  s.octomap_height_m = cfg.getDouble("output", "octomap_height_m", 0.5, 0.001, 100);
+  s.progress = cfg.getChoice("output", "progress", "auto", {"auto", "bar", "lines", "off"});
+  return s;
+}
+
+void resolveSensor(RunSettings& s, const Log& log) {
+  std::size_t sonar = 0, laser = 0;
+  for (const auto& st : log.steps) {
+    sonar += st.has_sonar;
+    laser += st.has_laser;
+  }
+  if (s.sensor == "auto") s.sensor = laser >= sonar && laser > 0 ? "laser" : "sonar";
+  const std::size_t n = s.sensor == "laser" ? laser : sonar;
+  if (n == 0) throw UserError(log.path + ": the log has no " + s.sensor + " data ([input] sensor)");
+  if (s.sensor_model == "thesis-binary" && s.sensor != "sonar")
+    throw UserError(log.path + ": [sensor] model = thesis-binary needs sonar data, the log has " +
+                    s.sensor);
+}
+
+models::RangeScanData toScan(const LogStep& step, const RunSettings& s, RunCounters& counters) {
+  models::RangeScanData scan;
+  if (s.sensor == "sonar") {
+    if (!step.has_sonar) return scan;
+    scan.max_range_m = step.sonar.max_range_m;
+    scan.cone_aperture_rad = step.sonar.cone_aperture_rad;
+    for (const auto& b : step.sonar.beams) {
+      const bool no_return = b.no_return || !(b.range_m > step.sonar.min_range_m) ||
+                             b.range_m >= step.sonar.max_range_m;
+      scan.beams.push_back({b.sensor_pose, b.range_m, no_return});
+      ++counters.beams;
+      counters.no_return_beams += no_return;
+    }
+  } else {
+    if (!step.has_laser) return scan;
+    const LaserScan& l = step.laser;
+    scan.max_range_m = l.max_range_m;
+    for (std::size_t i = 0; i < l.ranges_m.size(); ++i) {
+      const double a = l.angle_min_rad + static_cast<double>(i) * l.angle_step_rad;
+      const bool no_return = !l.valid[i] || !(l.ranges_m[i] > 0) || l.ranges_m[i] >= l.max_range_m;
+      scan.beams.push_back({l.sensor_pose.compose({0, 0, a}), l.ranges_m[i], no_return});
+      ++counters.beams;
+      counters.no_return_beams += no_return;
+    }
+  }
+  return scan;
+}
+
+namespace {
+double procStatusMb(const char* key) {
+  std::ifstream f("/proc/self/status");
+  std::string k;
+  while (f >> k) {
+    if (k == key) {
+      double kb = 0;
+      f >> kb;
+      return kb / 1024.0;
+    }
+    std::getline(f, k);
+  }
+  return 0;
+}
+}  // namespace
+
+double residentMegabytes() {
+  return procStatusMb("VmRSS:");
+}
+double peakResidentMegabytes() {
+  return procStatusMb("VmHWM:");
+}
+
+Progress::Progress(std::size_t total, const std::string& mode) : total_(total) {
+  off_ = mode == "off";
+  bar_ = mode == "bar" || (mode == "auto" && ::isatty(2));
+  start_ = last_ = std::chrono::steady_clock::now();
+}
+
+void Progress::update(std::size_t done) {
+  if (off_ || total_ == 0) return;
+  const auto now = std::chrono::steady_clock::now();
+  const double el = std::chrono::duration<double>(now - start_).count();
+  const double rate = el > 0 ? static_cast<double>(done) / el : 0;
+  const double eta = rate > 0 ? static_cast<double>(total_ - done) / rate : 0;
+  if (bar_) {
+    if (done != total_ && std::chrono::duration<double>(now - last_).count() < 0.1) return;
+    last_ = now;
+    const int width = 30;
+    const int fill = static_cast<int>(width * done / total_);
+    std::fprintf(stderr, "\r[%.*s%*s] %zu/%zu steps  %.1f steps/s  ETA %.0f s   ", fill,
+                 "##############################", width - fill, "", done, total_, rate, eta);
+  } else if (done >= next_line_ || done == total_) {
+    std::fprintf(stderr, "dpslam run: %zu/%zu steps (%.0f%%), %.1f steps/s, ETA %.0f s\n", done,
+                 total_, 100.0 * done / total_, rate, eta);
+    next_line_ = done + std::max<std::size_t>(1, total_ / 10);
+  }
+}
+
+void Progress::finish() {
+  if (bar_ && !off_) std::fputc('\n', stderr);
+}
+
+}  // namespace dpslam

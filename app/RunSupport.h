@@ -1,0 +1,118 @@
+#pragma once
+/// The parts of `dpslam run` around the filter loop: settings from the config, conversion of a
+/// log step into the sensor models' scan, map export, progress display, memory readings.
+
+#include "app/Config.h"
+#include "app/Log.h"
+#include "app/MapWriters.h"
+#include "dpmap/DPMap.h"
+#include "dpmap/ParticleFilter.h"
+#include "models/SensorModels.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+namespace dpslam {
+
+struct RunSettings {
+  // [input]
+  std::string log_path;
+  std::string format = "auto";
+  std::size_t max_steps = 0;
+  std::string sensor = "auto";  ///< sonar | laser | auto
+  double laser_max_range_m = 0;
+  double sonar_max_range_m = 0;
+  // [filter]
+  dpmap::FilterOptions filter;
+  uint64_t seed = 1;
+  bool initial_pose_from_odometry = true;
+  // [sensor]
+  std::string sensor_model = "penetration";  ///< thesis-binary | penetration
+  double resolution_m = 0.05;
+  models::ThesisBinaryOptions thesis;
+  models::PenetrationOptions penetration;
+  // [output]
+  std::string out_dir = "out";
+  double export_resolution_m = 0;  ///< 0: export at the map's resolution
+  double octomap_height_m = 0.5;
+  std::string progress = "auto";  ///< auto | bar | lines | off
+};
+
+/// Reads [input], [filter], [sensor] and [output] (not [motion]); errors name the key.
+RunSettings loadRunSettings(Config& cfg, const std::string& config_path);
+
+/// Resolves sensor = auto from the log's content and checks the log has the chosen data and
+/// that the sensor model fits it (thesis-binary needs sonar). Throws UserError.
+void resolveSensor(RunSettings& s, const Log& log);
+
+struct RunCounters {
+  std::size_t beams = 0;
+  std::size_t no_return_beams = 0;
+  std::size_t resampled = 0;
+};
+
+/// The step's readings for the sensor model, in the robot frame.
+models::RangeScanData toScan(const LogStep& step, const RunSettings& s, RunCounters& counters);
+
+/// Resident set size now / at its peak (MB, from /proc/self/status).
+double residentMegabytes();
+double peakResidentMegabytes();
+
+/// A progress display on stderr: a bar with step count, rate and ETA on a terminal, plain
+/// lines every 10 % otherwise.
+class Progress {
+ public:
+  Progress(std::size_t total, const std::string& mode);
+  void update(std::size_t done);
+  void finish();
+
+ private:
+  std::size_t total_;
+  bool bar_ = false, off_ = false;
+  std::size_t next_line_ = 0;
+  std::chrono::steady_clock::time_point start_, last_;
+};
+
+/// Rasterises a DP map over the bounding box of the cells any node wrote. `value(c)` gives
+/// P(occupied) of cell c in map resolution (< 0 unknown). With export_res > res, each export
+/// cell takes the maximum over the map cells it covers (walls stay visible).
+template <class Cell, class F>
+GridExport exportGrid(const dpmap::DPMap<Cell>& map, double res, double export_res, F&& value) {
+  GridExport g;
+  int32_t x0 = INT32_MAX, y0 = INT32_MAX, x1 = INT32_MIN, y1 = INT32_MIN;
+  map.cells().forEachCell([&](dpmap::CellIndex c, const auto&) {
+    x0 = std::min(x0, c.x);
+    y0 = std::min(y0, c.y);
+    x1 = std::max(x1, c.x);
+    y1 = std::max(y1, c.y);
+  });
+  if (x0 > x1) {  // nothing written: a 1 x 1 unknown map
+    x0 = x1 = y0 = y1 = 0;
+  }
+  const int factor =
+      export_res > res ? std::max(1, static_cast<int>(std::lround(export_res / res))) : 1;
+  g.resolution_m = res * factor;
+  const int64_t w = (int64_t{x1} - x0) / factor + 1, h = (int64_t{y1} - y0) / factor + 1;
+  if (w * h > (int64_t{1} << 31))
+    throw UserError("map export would need " + std::to_string(w * h) +
+                    " cells: set [output] export_resolution_m larger");
+  g.width = static_cast<int>(w);
+  g.height = static_cast<int>(h);
+  g.origin_x_m = x0 * res;
+  g.origin_y_m = y0 * res;
+  g.p_occupied.assign(static_cast<std::size_t>(w * h), -1.0f);
+  map.cells().forEachCell([&](dpmap::CellIndex c, const auto&) {
+    const float v = value(c);
+    if (v < 0) return;
+    const std::size_t i = static_cast<std::size_t>((c.y - y0) / factor) * g.width +
+                          static_cast<std::size_t>((c.x - x0) / factor);
+    g.p_occupied[i] = std::max(g.p_occupied[i], v);
+  });
+  return g;
+}
+
+}  // namespace dpslam

@@ -1,0 +1,159 @@
+#include "models/SensorModels.h"
+
+#include "models/RayTrace.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace dpslam::models {
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+void require(bool ok, const std::string& what) {
+  if (!ok) throw dpmap::InvalidArgument(what);
+}
+}  // namespace
+
+void ThesisBinaryOptions::validate() const {
+  require(resolution_m > 0 && std::isfinite(resolution_m), "resolution_m must be > 0");
+  require(window_cells >= 0 && window_cells <= 1000, "window_cells must be in [0, 1000]");
+  require(sigma_m > 0 && std::isfinite(sigma_m), "sigma_m must be > 0");
+}
+
+ThesisBinarySonarModel::ThesisBinarySonarModel(const ThesisBinaryOptions& o,
+                                               const RangeScanData& scan)
+    : o_(o), grid_(o.resolution_m), scan_(scan) {
+  o_.validate();
+}
+
+double ThesisBinarySonarModel::squaredError(const dpmap::Pose2& pose,
+                                            const dpmap::MapView<dpmap::BinaryCell>& map) const {
+  double E = 0;
+  const double half_width = o_.window_cells * o_.resolution_m;
+  for (const RangeBeam& b : scan_.beams) {
+    if (b.no_return) continue;
+    const dpmap::Pose2 s = pose.compose(b.origin);
+    const double c = std::cos(s.theta_rad), sn = std::sin(s.theta_rad);
+    double sum = 0;
+    int occupied = 0, known = 0;
+    for (int k = -o_.window_cells; k <= o_.window_cells; ++k) {
+      const double r = b.range_m + k * o_.resolution_m;
+      if (r < 0) continue;
+      const dpmap::BinaryCell* cell = map.read(grid_.cellOf(s.x_m + r * c, s.y_m + r * sn));
+      if (!cell) continue;
+      ++known;
+      if (cell->occupied()) {
+        sum += r;
+        ++occupied;
+      }
+    }
+    if (occupied > 0) {
+      const double diff = sum / occupied - b.range_m;  // eq. 16: mean of C_k minus V_o
+      E += diff * diff;
+    } else if (known > 0) {
+      E += half_width * half_width;  // seen free where the sonar says obstacle
+    }
+  }
+  return E;
+}
+
+double ThesisBinarySonarModel::logLikelihood(const dpmap::Pose2& pose,
+                                             const dpmap::MapView<dpmap::BinaryCell>& map) const {
+  return -squaredError(pose, map) / (2 * o_.sigma_m * o_.sigma_m);
+}
+
+void ThesisBinarySonarModel::insert(const dpmap::Pose2& pose,
+                                    dpmap::MapUpdate<dpmap::BinaryCell>& map) const {
+  for (const RangeBeam& b : scan_.beams) {
+    if (b.no_return) continue;
+    const dpmap::Pose2 s = pose.compose(b.origin);  // eq. 15: endpoint at range along theta+beta
+    map.cell(grid_.cellOf(s.x_m + b.range_m * std::cos(s.theta_rad),
+                          s.y_m + b.range_m * std::sin(s.theta_rad)))
+        .state = dpmap::BinaryCell::kOccupied;
+  }
+}
+
+void PenetrationOptions::validate() const {
+  require(resolution_m > 0 && std::isfinite(resolution_m), "resolution_m must be > 0");
+  require(sigma_m > 0 && std::isfinite(sigma_m), "sigma_m must be > 0");
+  require(unknown_stop_per_m > 0 && std::isfinite(unknown_stop_per_m),
+          "unknown_stop_per_m must be > 0");
+  require(outlier_probability >= 0 && outlier_probability < 1,
+          "outlier_probability must be in [0, 1)");
+  require(beam_stride >= 1, "beam_stride must be >= 1");
+  require(cone_rays >= 1 && cone_rays <= 64, "cone_rays must be in [1, 64]");
+  require(trace_margin_sigmas >= 0 && trace_margin_sigmas <= 20,
+          "trace_margin_sigmas must be in [0, 20]");
+}
+
+PenetrationModel::PenetrationModel(const PenetrationOptions& o, const RangeScanData& scan)
+    : o_(o), grid_(o.resolution_m), scan_(scan) {
+  o_.validate();
+  const int n = scan.cone_aperture_rad > 0 ? o_.cone_rays : 1;
+  for (int i = 0; i < n; ++i)
+    ray_offsets_.push_back(n == 1 ? 0.0 : scan.cone_aperture_rad * (-0.5 + (i + 0.5) / n));
+}
+
+double PenetrationModel::beamLikelihood(double wx, double wy, double dir, double range,
+                                        const dpmap::MapView<dpmap::PenetrationCell>& map) const {
+  const double inv_2s2 = 1.0 / (2 * o_.sigma_m * o_.sigma_m);
+  const double norm = 1.0 / (std::sqrt(2 * kPi) * o_.sigma_m);
+  const double length = std::min(range + o_.trace_margin_sigmas * o_.sigma_m,
+                                 scan_.max_range_m > 0 ? scan_.max_range_m : 1e9);
+  const double start_gauss = range - o_.trace_margin_sigmas * o_.sigma_m;
+  double p_reach = 1.0, p = 0.0;
+  traceRay(grid_, wx, wy, std::cos(dir), std::sin(dir), length,
+           [&](dpmap::CellIndex c, double t0, double t1) {
+             const dpmap::PenetrationCell* cell = map.read(c);
+             const double opacity =
+                 (cell && cell->d_m > 0) ? cell->h / cell->d_m : o_.unknown_stop_per_m;
+             const double p_stop = 1.0 - std::exp(-(t1 - t0) * opacity);
+             if (t1 >= start_gauss) {
+               const double e = range - 0.5 * (t0 + t1);
+               p += p_reach * p_stop * norm * std::exp(-e * e * inv_2s2);
+             }
+             p_reach *= 1.0 - p_stop;
+             return p_reach > 1e-12;
+           });
+  // Mixture with a uniform density over the sensor's range for unexplained readings.
+  const double max_r = scan_.max_range_m > 0 ? scan_.max_range_m : 1.0 + range;
+  return (1 - o_.outlier_probability) * p + o_.outlier_probability / max_r;
+}
+
+double PenetrationModel::logLikelihood(const dpmap::Pose2& pose,
+                                       const dpmap::MapView<dpmap::PenetrationCell>& map) const {
+  double ll = 0;
+  for (std::size_t i = 0; i < scan_.beams.size(); i += o_.beam_stride) {
+    const RangeBeam& b = scan_.beams[i];
+    if (b.no_return) continue;
+    const dpmap::Pose2 s = pose.compose(b.origin);
+    double sum = 0;
+    for (double off : ray_offsets_)
+      sum += beamLikelihood(s.x_m, s.y_m, s.theta_rad + off, b.range_m, map);
+    ll += std::log(sum / static_cast<double>(ray_offsets_.size()));
+  }
+  return ll;
+}
+
+void PenetrationModel::insert(const dpmap::Pose2& pose,
+                              dpmap::MapUpdate<dpmap::PenetrationCell>& map) const {
+  const float stop_share = 1.0f / static_cast<float>(ray_offsets_.size());
+  for (std::size_t i = 0; i < scan_.beams.size(); i += o_.beam_stride) {
+    const RangeBeam& b = scan_.beams[i];
+    const double length = b.no_return ? scan_.max_range_m : b.range_m;
+    if (!(length > 0)) continue;
+    const dpmap::Pose2 s = pose.compose(b.origin);
+    for (double off : ray_offsets_) {
+      const double dir = s.theta_rad + off;
+      traceRay(grid_, s.x_m, s.y_m, std::cos(dir), std::sin(dir), length,
+               [&](dpmap::CellIndex c, double t0, double t1) {
+                 dpmap::PenetrationCell& cell = map.cell(c);
+                 cell.d_m += static_cast<float>(t1 - t0);
+                 if (!b.no_return && t1 >= length) cell.h += stop_share;
+                 return true;
+               });
+    }
+  }
+}
+
+}  // namespace dpslam::models

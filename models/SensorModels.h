@@ -1,0 +1,95 @@
+#pragma once
+/// The observation models of `dpslam run`, as dpmap::SensorModel implementations:
+///  - ThesisBinarySonarModel: the thesis's sonar model (§5.2): binary map, least-squares error
+///    of eq. 16 between each sonar's range and the occupied cells near it, only the endpoint
+///    cells written.
+///  - PenetrationModel: DP-SLAM 2.0's laser-penetration model (Eliazar & Parr 2004), for laser
+///    beams and for sonar (a sonar is traced as `cone_rays` rays across its cone).
+/// Both take the scan of one step in the robot frame; a particle's pose places it in the world.
+
+#include "dpmap/Cells.h"
+#include "dpmap/Models.h"
+
+#include <cstddef>
+#include <vector>
+
+namespace dpslam::models {
+
+/// One range reading: `origin` is the sensor pose in the robot frame, its heading the beam's
+/// direction.
+struct RangeBeam {
+  dpmap::Pose2 origin;
+  double range_m = 0;
+  bool no_return = false;  ///< nothing sensed up to max range (or no echo)
+};
+
+struct RangeScanData {
+  std::vector<RangeBeam> beams;
+  double max_range_m = 0;
+  double cone_aperture_rad = 0;  ///< full cone angle of each beam (0 for a laser)
+};
+
+struct ThesisBinaryOptions {
+  double resolution_m = 0.01;  ///< thesis: 1 cm cells
+  int window_cells = 5;        ///< eq. 16: occupied cells within +-5 cells of the range
+  double sigma_m = 0.053;      ///< turns the squared error E (m^2) into a log-likelihood
+  void validate() const;
+};
+
+/// Thesis eq. 16: E = sum over sonars of (mean distance of the occupied cells within the window
+/// around the sensed range - sensed range)^2. A window with known cells but no occupied one
+/// costs the window's half-width squared; a window of unknown cells costs nothing (no
+/// information). Eq. 17 normalises (1 - E) linearly, which is not a likelihood and cannot be
+/// multiplied over steps; here log p = -E / (2 sigma^2), the Gaussian reading of least squares.
+class ThesisBinarySonarModel final : public dpmap::SensorModel<dpmap::BinaryCell> {
+ public:
+  ThesisBinarySonarModel(const ThesisBinaryOptions& o, const RangeScanData& scan);
+  double logLikelihood(const dpmap::Pose2& pose,
+                       const dpmap::MapView<dpmap::BinaryCell>& map) const override;
+  /// Marks the endpoint cell of every returned reading occupied (eq. 15 geometry: the sensor
+  /// pose carries the body radius offset).
+  void insert(const dpmap::Pose2& pose, dpmap::MapUpdate<dpmap::BinaryCell>& map) const override;
+  /// E of eq. 16 for a pose (m^2).
+  double squaredError(const dpmap::Pose2& pose, const dpmap::MapView<dpmap::BinaryCell>& map) const;
+
+ private:
+  ThesisBinaryOptions o_;
+  dpmap::GridGeometry grid_;
+  const RangeScanData& scan_;
+};
+
+struct PenetrationOptions {
+  double resolution_m = 1.0 / 35;     ///< DP-SLAM 0.1.1: 35 cells per metre
+  double sigma_m = 0.1304;            ///< range noise; DP-SLAM 0.1.1: sigma^2 = 0.017 m^2
+  double unknown_stop_per_m = 1.0;    ///< opacity h/d assumed for cells never observed
+  double outlier_probability = 0.05;  ///< mixture weight of a uniform "random reading"
+  std::size_t beam_stride = 1;        ///< use every n-th beam (decimation)
+  int cone_rays = 1;                  ///< rays traced across a sonar cone (1 = axis only)
+  double trace_margin_sigmas = 3.0;   ///< trace this many sigmas beyond the reading
+  void validate() const;
+};
+
+/// DP-SLAM 2.0: a beam crossing length x of a cell stops there with probability
+/// 1 - exp(-x h / d). The likelihood of a reading r is
+///   p(r) = sum_i P(reach i) P(stop in i) N(r - dist_i; 0, sigma^2),
+/// mixed with a uniform outlier density; readings with no return contribute nothing.
+/// Insertion adds the traced length to d of every cell up to the reading and 1 to h of the
+/// cell where the reading ends (for a cone of n rays, 1/n at each ray's end).
+class PenetrationModel final : public dpmap::SensorModel<dpmap::PenetrationCell> {
+ public:
+  PenetrationModel(const PenetrationOptions& o, const RangeScanData& scan);
+  double logLikelihood(const dpmap::Pose2& pose,
+                       const dpmap::MapView<dpmap::PenetrationCell>& map) const override;
+  void insert(const dpmap::Pose2& pose,
+              dpmap::MapUpdate<dpmap::PenetrationCell>& map) const override;
+
+ private:
+  double beamLikelihood(double wx, double wy, double dir, double range,
+                        const dpmap::MapView<dpmap::PenetrationCell>& map) const;
+  PenetrationOptions o_;
+  dpmap::GridGeometry grid_;
+  const RangeScanData& scan_;
+  std::vector<double> ray_offsets_;  // angles of the rays across the cone
+};
+
+}  // namespace dpslam::models

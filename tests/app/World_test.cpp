@@ -1,0 +1,128 @@
+#include "app/World.h"
+
+#include "app/Config.h"
+#include "app/FileUtil.h"
+
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+using dpslam::Config;
+using dpslam::UserError;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path tempDir(const std::string& name) {
+  const fs::path d =
+      fs::temp_directory_path() / ("dpslam_world_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+dpslam::models::OccupancyWorld sample() {
+  auto w = dpslam::models::OccupancyWorld::empty(0.05, -1.0, -0.5, 60, 40);
+  w.fillRectangle(-1.0, -0.5, 1.95, -0.4);
+  w.fillRectangle(0.5, 0.5, 0.8, 1.2);
+  return w;
+}
+
+void expectSameCells(const dpslam::models::OccupancyWorld& a,
+                     const dpslam::models::OccupancyWorld& b) {
+  ASSERT_EQ(a.width, b.width);
+  ASSERT_EQ(a.height, b.height);
+  EXPECT_NEAR(a.resolution_m, b.resolution_m, 1e-6);
+  EXPECT_NEAR(a.origin_x_m, b.origin_x_m, 1e-6);
+  EXPECT_NEAR(a.origin_y_m, b.origin_y_m, 1e-6);
+  EXPECT_EQ(a.occupied, b.occupied);
+}
+
+}  // namespace
+
+TEST(World, PngRoundTrip) {
+  const fs::path d = tempDir("png");
+  const auto w = sample();
+  ASSERT_GT(w.occupiedCount(), 0u);
+  dpslam::writeFileAtomic((d / "w.png").string(), dpslam::encodeWorldPng(w));
+  const auto back = dpslam::loadWorldPng((d / "w.png").string(), 0.05, -1.0, -0.5, 128);
+  expectSameCells(w, back);
+  // Row 0 of the image is the top: the wall along the bottom is at the last rows.
+  EXPECT_TRUE(back.occupiedAt(0.0, -0.45));
+  EXPECT_FALSE(back.occupiedAt(0.0, 1.4));
+  fs::remove_all(d);
+}
+
+TEST(World, GridmapRoundTrip) {
+  const fs::path d = tempDir("gridmap");
+  const auto w = sample();
+  const std::string path = (d / "w.gridmap.gz").string();
+  dpslam::saveWorldGridmap(path, w);
+  const auto back = dpslam::loadWorldGridmap(path, 0.5);
+  EXPECT_EQ(back.occupiedCount(), w.occupiedCount());
+  for (double y = -0.475; y < 1.5; y += 0.05)
+    for (double x = -0.975; x < 2.0; x += 0.05)
+      ASSERT_EQ(back.occupiedAt(x, y), w.occupiedAt(x, y)) << x << " " << y;
+  fs::remove_all(d);
+}
+
+TEST(World, RectanglesFromConfig) {
+  Config cfg = Config::fromText(
+      "[world]\ntype = rectangles\nresolution_m = 0.1\nbounds_m = 0 0 4 3\n"
+      "frame_room = 0 0 4 3 0.1\nrect_box = 1 1 2 1.5\n",
+      "test.ini");
+  const auto w = dpslam::loadWorld(cfg, "world");
+  cfg.requireAllKeysUsed();
+  EXPECT_EQ(w.width, 40);
+  EXPECT_EQ(w.height, 30);
+  EXPECT_TRUE(w.occupiedAt(0.05, 1.5));  // left wall
+  EXPECT_TRUE(w.occupiedAt(3.95, 1.5));  // right wall
+  EXPECT_TRUE(w.occupiedAt(1.5, 1.25));  // the box
+  EXPECT_FALSE(w.occupiedAt(0.5, 0.5));
+  EXPECT_FALSE(w.occupiedAt(2.5, 2.0));
+}
+
+TEST(World, TrackPngEqualsTheTrackConfig) {
+  // datasets/worlds/track.png is the world of config/sim-track.ini (its world.png output).
+  Config cfg = Config::fromFile(std::string(DPSLAM_SOURCE_DIR) + "/config/sim-track.ini");
+  const auto rect = dpslam::loadWorld(cfg, "world");
+  const auto png = dpslam::loadWorldPng(
+      std::string(DPSLAM_SOURCE_DIR) + "/datasets/worlds/track.png", 0.02, -0.2, -0.2, 128);
+  expectSameCells(rect, png);
+}
+
+TEST(World, BadFilesAreUserErrorsNamingTheFile) {
+  const fs::path d = tempDir("bad");
+  const std::string missing = (d / "missing.png").string();
+  try {
+    dpslam::loadWorldPng(missing, 0.05, 0, 0, 128);
+    FAIL() << "no error";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find(missing), std::string::npos) << e.what();
+  }
+  const std::string garbage = (d / "garbage.png").string();
+  std::ofstream(garbage) << "this is not a PNG";
+  try {
+    dpslam::loadWorldPng(garbage, 0.05, 0, 0, 128);
+    FAIL() << "no error";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find(garbage), std::string::npos) << e.what();
+  }
+  try {
+    dpslam::loadWorldGridmap(garbage, 0.5);
+    FAIL() << "no error";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find(garbage), std::string::npos) << e.what();
+  }
+  Config cfg = Config::fromText("[world]\ntype = rectangles\nbounds_m = 0 0 1\n", "t.ini");
+  try {
+    dpslam::loadWorld(cfg, "world");
+    FAIL() << "no error";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("bounds_m"), std::string::npos) << e.what();
+  }
+  fs::remove_all(d);
+}
