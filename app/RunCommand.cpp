@@ -117,7 +117,7 @@ double runFilter(const RunSettings& s, const Log& log, const dpmap::MotionModel&
   const std::clock_t cpu_start = std::clock();
   dpmap::Rng rng(s.seed);
   const dpmap::Pose2 start =
-      s.initial_pose_from_odometry ? log.steps.front().odometry : dpmap::Pose2{0, 0, 0};
+      s.initial_pose_from_odometry ? log.steps.front().odometry : s.initial_pose;
   dpmap::ParticleFilter<Cell> pf(s.filter, start);
 
   std::ostringstream stats;

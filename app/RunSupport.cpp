@@ -36,8 +36,19 @@ RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
   s.filter.resample_ess_fraction = cfg.getDouble("filter", "resample_ess_fraction", 0.5, 0, 1);
   s.filter.threads = static_cast<std::size_t>(cfg.getInt("filter", "threads", 0, 0, 1024));
   s.seed = static_cast<uint64_t>(cfg.getInt("filter", "seed", 1, 0, (1L << 62)));
-  s.initial_pose_from_odometry =
-      cfg.getChoice("filter", "initial_pose", "odometry", {"odometry", "zero"}) == "odometry";
+  {
+    // The map frame: the first odometry reading, the origin, or a given pose (e.g. the start
+    // pose of a simulation, so the trajectory is in the ground truth's frame).
+    const std::string ip = cfg.getString("filter", "initial_pose", "odometry");
+    s.initial_pose_from_odometry = ip == "odometry";
+    if (!s.initial_pose_from_odometry && ip != "zero") {
+      const auto v = cfg.getDoubleList("filter", "initial_pose", {});
+      if (v.size() != 3)
+        throw UserError(cfg.where("filter", "initial_pose") +
+                        ": expected odometry, zero, or three numbers 'x_m y_m theta_rad'");
+      s.initial_pose = {v[0], v[1], v[2]};
+    }
+  }
 
   s.sensor_model =
       cfg.getChoice("sensor", "model", "penetration", {"thesis-binary", "penetration"});

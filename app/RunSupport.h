@@ -30,6 +30,7 @@ struct RunSettings {
   dpmap::FilterOptions filter;
   uint64_t seed = 1;
   bool initial_pose_from_odometry = true;
+  dpmap::Pose2 initial_pose;  ///< used when not from odometry ("zero" or "x y theta")
   // [sensor]
   std::string sensor_model = "penetration";  ///< thesis-binary | penetration
   double resolution_m = 0.05;

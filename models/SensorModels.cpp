@@ -137,7 +137,9 @@ double PenetrationModel::logLikelihood(const dpmap::Pose2& pose,
 
 void PenetrationModel::insert(const dpmap::Pose2& pose,
                               dpmap::MapUpdate<dpmap::PenetrationCell>& map) const {
-  const float stop_share = 1.0f / static_cast<float>(ray_offsets_.size());
+  // Every ray of a cone ends at the reading: each end cell gets a full stop. Only one of them
+  // holds the obstacle; later beams passing through the others add to their d and clear them.
+  const float stop_share = 1.0f;
   for (std::size_t i = 0; i < scan_.beams.size(); i += o_.beam_stride) {
     const RangeBeam& b = scan_.beams[i];
     const double length = b.no_return ? scan_.max_range_m : b.range_m;

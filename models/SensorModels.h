@@ -74,7 +74,7 @@ struct PenetrationOptions {
 ///   p(r) = sum_i P(reach i) P(stop in i) N(r - dist_i; 0, sigma^2),
 /// mixed with a uniform outlier density; readings with no return contribute nothing.
 /// Insertion adds the traced length to d of every cell up to the reading and 1 to h of the
-/// cell where the reading ends (for a cone of n rays, 1/n at each ray's end).
+/// cell where the reading ends (for a sonar cone, at the end of each of its rays).
 class PenetrationModel final : public dpmap::SensorModel<dpmap::PenetrationCell> {
  public:
   PenetrationModel(const PenetrationOptions& o, const RangeScanData& scan);

@@ -1,0 +1,248 @@
+// End-to-end tests of `dpslam run`: the real binary on the bundled datasets; every output file
+// read back with the library that defines its format; bad input gives one-line errors.
+
+#include "app/EvalIO.h"
+#include "app/EvalMetrics.h"
+#include "app/TrajectoryIO.h"
+
+#include <mrpt/io/CFileGZInputStream.h>
+#include <mrpt/maps/COccupancyGridMap2D.h>
+#include <mrpt/serialization/CArchive.h>
+#include <octomap/OcTree.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kSource = DPSLAM_SOURCE_DIR;
+
+fs::path tempDir(const std::string& name) {
+  const fs::path d =
+      fs::temp_directory_path() / ("dpslam_run_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+struct Result {
+  int code = -1;
+  std::string err;
+};
+
+Result run(const std::string& args, const fs::path& dir) {
+  const fs::path err = dir / "stderr.txt";
+  const std::string cmd = std::string(DPSLAM_BINARY) + " run " + args + " 2> " + err.string();
+  const int status = std::system(cmd.c_str());
+  Result r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(err);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  r.err = ss.str();
+  return r;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+const std::string kDefault = kSource + "/config/default.ini";
+
+// A short run of the default config: the track, first 150 steps, 30 particles.
+const std::string kShort =
+    " --set input.max_steps=150 --set filter.particles=30"
+    " --set output.progress=off";
+
+TEST(Run, WritesEveryOutputAndEachReadsBack) {
+  const fs::path out = tempDir("outputs");
+  const Result r = run(kDefault + kShort + " --out " + out.string(), out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f :
+       {"trajectory.tum", "trajectory_filtered.tum", "map.png", "map_path.png", "map.gridmap.gz",
+        "map.pgm", "map.yaml", "map.bt", "stats.csv", "summary.json", "config.ini"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+
+  // Trajectories: one pose per processed scan, with the input's timestamps.
+  const auto smoothed = dpslam::readTum((out / "trajectory.tum").string());
+  const auto filtered = dpslam::readTum((out / "trajectory_filtered.tum").string());
+  const auto gt = dpslam::readTum(kSource + "/datasets/track/track.groundtruth.tum");
+  ASSERT_EQ(smoothed.size(), 150u);
+  ASSERT_EQ(filtered.size(), 150u);
+  for (std::size_t i = 0; i < 150; ++i) {
+    EXPECT_NEAR(smoothed[i].t_s, gt[i].t_s, 1e-6);
+    EXPECT_EQ(smoothed[i].t_s, filtered[i].t_s);
+  }
+  // Same frame as the ground truth (the config gives the start pose): the first pose is it.
+  EXPECT_NEAR(smoothed[0].pose.x_m, gt[0].pose.x_m, 0.05);
+  EXPECT_NEAR(smoothed[0].pose.y_m, gt[0].pose.y_m, 0.05);
+
+  // MRPT loads the grid map.
+  mrpt::maps::COccupancyGridMap2D grid;
+  {
+    mrpt::io::CFileGZInputStream f((out / "map.gridmap.gz").string());
+    auto arch = mrpt::serialization::archiveFrom(f);
+    arch >> grid;
+  }
+  EXPECT_GT(grid.getSizeX(), 10u);
+  EXPECT_GT(grid.getSizeY(), 10u);
+  std::size_t mrpt_occupied = 0;
+  for (unsigned y = 0; y < grid.getSizeY(); ++y)
+    for (unsigned x = 0; x < grid.getSizeX(); ++x) mrpt_occupied += grid.getCell(x, y) < 0.35f;
+  EXPECT_GT(mrpt_occupied, 20u);  // walls were seen (MRPT cells hold P(free))
+
+  // OctoMap loads the .bt with occupied voxels.
+  octomap::OcTree tree((out / "map.bt").string());
+  std::size_t occupied_leaves = 0;
+  for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it)
+    occupied_leaves += tree.isNodeOccupied(*it);
+  EXPECT_GT(occupied_leaves, 20u);
+
+  // OpenCV loads the images; the map has the grid's size.
+  const cv::Mat png = cv::imread((out / "map.png").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(png.empty());
+  EXPECT_EQ(png.cols, static_cast<int>(grid.getSizeX()));
+  const cv::Mat path_png = cv::imread((out / "map_path.png").string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(path_png.empty());
+  const cv::Mat pgm = cv::imread((out / "map.pgm").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(pgm.empty());
+  EXPECT_EQ(pgm.cols, png.cols);
+  EXPECT_NE(slurp(out / "map.yaml").find("resolution: 0.05"), std::string::npos);
+
+  // stats.csv has a header and one row per step; summary.json says completed.
+  std::ifstream stats(out / "stats.csv");
+  std::string line;
+  std::size_t rows = 0;
+  std::getline(stats, line);
+  EXPECT_EQ(line.rfind("step,timestamp_s,predict_s", 0), 0u);
+  while (std::getline(stats, line)) ++rows;
+  EXPECT_EQ(rows, 150u);
+  const std::string summary = slurp(out / "summary.json");
+  EXPECT_NE(summary.find("\"completed\": true"), std::string::npos);
+  EXPECT_NE(summary.find("\"seed\": 1"), std::string::npos);
+  // The effective config records the overrides.
+  EXPECT_NE(slurp(out / "config.ini").find("particles = 30"), std::string::npos);
+  fs::remove_all(out);
+}
+
+TEST(Run, SameSeedSameResultForAnyThreadCount) {
+  const fs::path a = tempDir("seed_a"), b = tempDir("seed_b"), c = tempDir("seed_c");
+  const std::string shortRun =
+      " --set input.max_steps=60 --set filter.particles=20"
+      " --set output.progress=off";
+  ASSERT_EQ(run(kDefault + shortRun + " --set filter.threads=1 --out " + a.string(), a).code, 0);
+  ASSERT_EQ(run(kDefault + shortRun + " --set filter.threads=2 --out " + b.string(), b).code, 0);
+  ASSERT_EQ(run(kDefault + shortRun + " --set filter.seed=2 --out " + c.string(), c).code, 0);
+  EXPECT_EQ(slurp(a / "trajectory.tum"), slurp(b / "trajectory.tum"));
+  EXPECT_EQ(slurp(a / "map.pgm"), slurp(b / "map.pgm"));
+  EXPECT_NE(slurp(a / "trajectory.tum"), slurp(c / "trajectory.tum"));
+  for (const auto& d : {a, b, c}) fs::remove_all(d);
+}
+
+TEST(Run, TrackTrajectoryAgainstGroundTruthAndDeadReckoning) {
+  // The whole track (1052 steps, two laps) with the thesis's binary sonar model.
+  // Measured (seed 1, 60 particles): DP-SLAM ATE RMSE 0.357 m, dead reckoning 0.292 m. The
+  // thesis's sonar model does not beat dead reckoning on this track; this test guards the
+  // pipeline (frames, timestamps, path recovery) against breaking: a wrong frame or a lost
+  // path gives metres of error.
+  const fs::path out = tempDir("track");
+  const Result r = run(kDefault +
+                           " --set sensor.model=thesis-binary --set sensor.resolution_m=0.01"
+                           " --set sensor.sigma_m=0.053 --set output.progress=off --out " +
+                           out.string(),
+                       out);
+  // cone_rays is a penetration-model key: thesis-binary must reject it.
+  ASSERT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("cone_rays"), std::string::npos) << r.err;
+  const fs::path ini = out / "thesis.ini";
+  std::string text = slurp(kDefault);
+  text.replace(text.find("cone_rays"),
+               text.find('\n', text.find("cone_rays")) - text.find("cone_rays"), "");
+  text.replace(text.find("../datasets"), 11, kSource + "/datasets");
+  std::ofstream(ini) << text;
+  const Result r2 = run(ini.string() +
+                            " --set sensor.model=thesis-binary --set sensor.resolution_m=0.01"
+                            " --set output.progress=off --out " +
+                            out.string(),
+                        out);
+  ASSERT_EQ(r2.code, 0) << r2.err;
+  const auto est = dpslam::readTum((out / "trajectory.tum").string());
+  const auto gt = dpslam::readTum(kSource + "/datasets/track/track.groundtruth.tum");
+  const auto odo = dpslam::readTum(kSource + "/datasets/track/track.odometry.tum");
+  dpslam::AteOptions o;
+  o.tolerance_s = 1e-3;
+  const auto slam = dpslam::computeAte(est, gt, o);
+  const auto dr = dpslam::computeAte(odo, gt, o);
+  EXPECT_EQ(slam.matched, gt.size());
+  EXPECT_NEAR(dr.translation_m.rmse, 0.292, 0.005);
+  EXPECT_LT(slam.translation_m.rmse, 1.5 * dr.translation_m.rmse);
+  fs::remove_all(out);
+}
+
+TEST(Run, MrptRawlogLoop5AndCarmenRunToTheEnd) {
+  // MRPT's 224-step rawlog (mrpt-common), a cut of loop5.log and a cut of Intel's CARMEN log.
+  const fs::path out = tempDir("formats");
+  const std::string rawlog =
+      "/usr/share/mrpt/datasets/2006-01ENE-21-SENA_Telecom Faculty_one_loop_only.rawlog";
+  struct Case {
+    std::string log, format;
+    std::size_t steps;
+  };
+  for (const Case& c : {Case{rawlog, "rawlog", 225},
+                        Case{kSource + "/datasets/fixtures/loop5_head.log", "dpslam", 100},
+                        Case{kSource + "/datasets/fixtures/intel_head.clf", "carmen", 80}}) {
+    const fs::path ini = out / "laser.ini";
+    std::ofstream(ini) << "[input]\nlog = " << c.log << "\nformat = auto\nsensor = laser\n"
+                       << "[filter]\nparticles = 10\nseed = 3\n[motion]\nmodel = thrun\n"
+                       << "[sensor]\nmodel = penetration\nresolution_m = 0.1\nbeam_stride = 8\n"
+                       << "[output]\nprogress = off\n";
+    const Result r = run("'" + ini.string() + "' --out " + out.string(), out);
+    ASSERT_EQ(r.code, 0) << c.log << ": " << r.err;
+    EXPECT_EQ(dpslam::readTum((out / "trajectory.tum").string()).size(), c.steps) << c.log;
+    const std::string summary = slurp(out / "summary.json");
+    EXPECT_NE(summary.find("\"format\": \"" + c.format + "\""), std::string::npos) << summary;
+  }
+  fs::remove_all(out);
+}
+
+TEST(Run, BadInputIsAOneLineErrorWithoutOutputs) {
+  const fs::path dir = tempDir("bad");
+  const fs::path out = dir / "out";
+  auto check = [&](const std::string& args, const std::string& expect) {
+    const Result r = run(args + " --out " + out.string(), dir);
+    EXPECT_NE(r.code, 0) << args;
+    EXPECT_NE(r.err.find(expect), std::string::npos) << args << " -> " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(fs::exists(out / "trajectory.tum")) << args;
+    EXPECT_FALSE(fs::exists(out / "summary.json")) << args;
+  };
+  check((dir / "missing.ini").string(), "missing.ini");
+  check(kDefault + " --set filter.particles=0", "[filter] particles");
+  check(kDefault + " --set filter.particlez=10", "[filter] particlez: unknown key");
+  check(kDefault + " --set sensor.resolution_m=-1", "[sensor] resolution_m");
+  check(kDefault + " --set sensor.sigma_m=abc", "[sensor] sigma_m");
+  check(kDefault + " --set filter.resampling=bogus", "[filter] resampling");
+  check(kDefault + " --set input.log=/nonexistent.rawlog", "/nonexistent.rawlog");
+  check(kDefault + " --set input.sensor=laser", "no laser data");
+  check(kDefault + " --bogus", "unknown option");
+  // A corrupt log: garbage bytes.
+  const fs::path junk = dir / "junk.log";
+  std::ofstream(junk) << "Odometry 1 2\nLaser 3 1 2\n";
+  check(kDefault + " --set input.log=" + junk.string(), junk.string());
+  fs::remove_all(dir);
+}
+
+}  // namespace
