@@ -89,8 +89,7 @@ Config Config::fromText(const std::string& text, const std::string& origin) {
 void Config::applyOverride(const std::string& assignment) {
   const auto dot = assignment.find('.');
   const auto eq = assignment.find('=');
-  if (dot == std::string::npos || eq == std::string::npos || dot > eq || dot == 0 ||
-      eq == dot + 1)
+  if (dot == std::string::npos || eq == std::string::npos || dot > eq || dot == 0 || eq == dot + 1)
     throw UserError("--set '" + assignment + "': expected SECTION.key=value");
   const std::string section = trim(assignment.substr(0, dot));
   const std::string key = trim(assignment.substr(dot + 1, eq - dot - 1));
@@ -118,13 +117,12 @@ std::string Config::raw(const std::string& section, const std::string& key) cons
   return stripComment(ini_->read_string(section, key, ""));
 }
 
-void Config::record(const std::string& section, const std::string& key,
-                    const std::string& value) {
+void Config::record(const std::string& section, const std::string& key, const std::string& value) {
   used_[section][key] = value;
 }
 
-double Config::getDouble(const std::string& section, const std::string& key, double def,
-                         double min, double max) {
+double Config::getDouble(const std::string& section, const std::string& key, double def, double min,
+                         double max) {
   double v = def;
   if (has(section, key)) {
     const std::string s = raw(section, key);
@@ -163,7 +161,8 @@ bool Config::getBool(const std::string& section, const std::string& key, bool de
   bool v = def;
   if (has(section, key)) {
     std::string s = raw(section, key);
-    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char ch) { return std::tolower(ch); });
+    std::transform(s.begin(), s.end(), s.begin(),
+                   [](unsigned char ch) { return std::tolower(ch); });
     if (s == "true" || s == "1" || s == "yes" || s == "on")
       v = true;
     else if (s == "false" || s == "0" || s == "no" || s == "off")
@@ -223,7 +222,9 @@ std::vector<double> Config::getDoubleList(const std::string& section, const std:
   return out;
 }
 
-void Config::markSectionUsed(const std::string& section) { used_sections_.insert(section); }
+void Config::markSectionUsed(const std::string& section) {
+  used_sections_.insert(section);
+}
 
 void Config::requireAllKeysUsed(const std::vector<std::string>& only) const {
   std::vector<std::string> secs;
@@ -249,7 +250,10 @@ std::string Config::effectiveIni() const {
     os << "\n[" << section << "]\n";
     for (const auto& [k, v] : kv) os << k << " = " << v << "\n";
   }
-  for (const auto& s : used_sections_) os << "\n" << "[" << s << "]\n" << sectionText(s);
+  for (const auto& s : used_sections_)
+    os << "\n"
+       << "[" << s << "]\n"
+       << sectionText(s);
   return os.str();
 }
 

@@ -48,11 +48,10 @@ class Config {
   long getInt(const std::string& section, const std::string& key, long def, long min = -(1L << 62),
               long max = (1L << 62));
   bool getBool(const std::string& section, const std::string& key, bool def);
-  std::string getString(const std::string& section, const std::string& key,
-                        const std::string& def);
+  std::string getString(const std::string& section, const std::string& key, const std::string& def);
   /// A string that must be one of `choices`.
-  std::string getChoice(const std::string& section, const std::string& key,
-                        const std::string& def, const std::vector<std::string>& choices);
+  std::string getChoice(const std::string& section, const std::string& key, const std::string& def,
+                        const std::vector<std::string>& choices);
   /// A required key: an error if absent.
   std::string requireString(const std::string& section, const std::string& key);
   /// A whitespace- or comma-separated list of numbers.

@@ -45,10 +45,10 @@ struct LogStep {
 
 /// Counts of recoverable oddities met while reading, reported in summary.json.
 struct LogReadStats {
-  std::size_t entries = 0;            ///< records/lines read
-  std::size_t max_range_readings = 0; ///< readings treated as "no return"
-  std::size_t empty_frames = 0;       ///< frames without range data (odometry folded in)
-  std::size_t skipped_entries = 0;    ///< entries of other kinds (images, IMU, ...)
+  std::size_t entries = 0;             ///< records/lines read
+  std::size_t max_range_readings = 0;  ///< readings treated as "no return"
+  std::size_t empty_frames = 0;        ///< frames without range data (odometry folded in)
+  std::size_t skipped_entries = 0;     ///< entries of other kinds (images, IMU, ...)
 };
 
 struct Log {

@@ -135,6 +135,8 @@ void BM_SonarStepAfter(benchmark::State& s) {
 BENCHMARK(BM_SonarStep)->RangeMultiplier(10)->Range(100, 100000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LaserStep)->RangeMultiplier(10)->Range(100, 10000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SonarStepAfter)
+    ->Args({200, 100})
+    ->Args({200, 20000})
     ->Args({1000, 100})
     ->Args({1000, 100000})
     ->Iterations(200)
