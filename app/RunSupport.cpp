@@ -69,6 +69,7 @@ RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
     p.beam_stride = static_cast<std::size_t>(cfg.getInt("sensor", "beam_stride", 1, 1, 10000));
     p.cone_rays = static_cast<int>(cfg.getInt("sensor", "cone_rays", 1, 1, 64));
     p.trace_margin_sigmas = cfg.getDouble("sensor", "trace_margin_sigmas", 3.0, 0, 20);
+    p.no_return_trace_m = cfg.getDouble("sensor", "no_return_trace_m", 8.0, 0, 1e4);
   }
 
   s.out_dir = cfg.getString("output", "dir", "out/" + fs::path(config_path).stem().string());

@@ -84,6 +84,8 @@ void PenetrationOptions::validate() const {
   require(cone_rays >= 1 && cone_rays <= 64, "cone_rays must be in [1, 64]");
   require(trace_margin_sigmas >= 0 && trace_margin_sigmas <= 20,
           "trace_margin_sigmas must be in [0, 20]");
+  require(no_return_trace_m >= 0 && std::isfinite(no_return_trace_m),
+          "no_return_trace_m must be >= 0");
 }
 
 PenetrationModel::PenetrationModel(const PenetrationOptions& o, const RangeScanData& scan)
@@ -142,7 +144,10 @@ void PenetrationModel::insert(const dpmap::Pose2& pose,
   const float stop_share = 1.0f;
   for (std::size_t i = 0; i < scan_.beams.size(); i += o_.beam_stride) {
     const RangeBeam& b = scan_.beams[i];
-    const double length = b.no_return ? scan_.max_range_m : b.range_m;
+    // A no-return beam says the space ahead is free up to max range; tracing all of a laser's
+    // 80 m would write thousands of cells per beam, so it is cut at no_return_trace_m.
+    const double length =
+        b.no_return ? std::min(scan_.max_range_m, o_.no_return_trace_m) : b.range_m;
     if (!(length > 0)) continue;
     const dpmap::Pose2 s = pose.compose(b.origin);
     for (double off : ray_offsets_) {

@@ -66,6 +66,7 @@ struct PenetrationOptions {
   std::size_t beam_stride = 1;        ///< use every n-th beam (decimation)
   int cone_rays = 1;                  ///< rays traced across a sonar cone (1 = axis only)
   double trace_margin_sigmas = 3.0;   ///< trace this many sigmas beyond the reading
+  double no_return_trace_m = 8.0;     ///< free space traced for a no-return beam (0 = none)
   void validate() const;
 };
 
