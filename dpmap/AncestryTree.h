@@ -30,8 +30,9 @@ struct AncestryNode {
   Pose2 pose;               ///< pose of the latest generation the node represents (world frame)
   double log_weight = 0;    ///< log weight of the particle when the node was created
   uint64_t generation = 0;  ///< latest generation the node represents
-  std::vector<CellIndex> cells;  ///< cells in which this node has an entry
-  std::vector<PathPoint> path;   ///< poses of the generations this node spans, oldest first
+  std::vector<CellIndex> cells;    ///< cells in which this node has an entry (may repeat)
+  std::size_t repeated_cells = 0;  ///< how many items of `cells` are repeats (left by merges)
+  std::vector<PathPoint> path;     ///< poses of the generations this node spans, oldest first
   bool alive = false;
 };
 
@@ -43,8 +44,9 @@ class PruneListener {
   /// `node` is about to be deleted; remove its entries from `cells`.
   virtual void onDelete(NodeId node, const std::vector<CellIndex>& cells) = 0;
   /// The entries of `from` move to `into`. Where both have an entry, the entry of the child
-  /// wins (`from_is_child` tells which of the two is the child). For every cell where `into`
-  /// had no entry, the listener appends the cell to `into_cells`.
+  /// wins (`from_is_child` tells which of the two is the child). The listener appends the
+  /// cells that `into` gains to `into_cells` (it may append cells `into` already lists, and
+  /// then counts them in `repeated_cells`).
   virtual void onMerge(NodeId from, NodeId into, bool from_is_child,
                        const std::vector<CellIndex>& from_cells,
                        std::vector<CellIndex>& into_cells) = 0;

@@ -4,19 +4,24 @@
 /// map of a particle at a cell is the value of its nearest ancestor (itself included) that
 /// wrote the cell, or "unknown".
 ///
-/// Reads use an ancestry index (pre-order intervals of the tree, rebuilt in O(nodes) only after
-/// the tree's structure changed): node a is an ancestor of b iff pre(a) <= pre(b) < end(a), so
-/// the nearest writing ancestor is found in one pass over the cell's entries, without walking
-/// the ancestry. Nodes added since the last rebuild (the new generation) are found by walking
-/// up to the first indexed ancestor.
+/// Reads use an ancestry index: the pre-order intervals of the tree (node a is an ancestor of b
+/// iff pre(a) <= pre(b) < end(a)), rebuilt in O(nodes) when pruning changed the tree. Every
+/// cell keeps its entries sorted by that pre-order, each linked to the nearest entry of an
+/// ancestor, so a read is a binary search for the last entry at or before the reader followed
+/// by a short climb of those links: O(log k) for k entries, where a scan would cost O(k) and k
+/// grows to about P when every particle sees the cell. The order survives pruning untouched:
+/// adding leaves, deleting nodes and merging a node with its only child never reorder the
+/// surviving nodes. Only the cells written or pruned in a step are re-sorted, once, at the end
+/// of the step's prune; entries written since then sit unsorted after the sorted ones.
 
 #include "dpmap/AncestryTree.h"
 #include "dpmap/Cells.h"
 #include "dpmap/Models.h"
 #include "dpmap/ObservationMap.h"
 
-#include <cassert>
+#include <algorithm>
 #include <cstddef>
+#include <cstdint>
 #include <utility>
 #include <vector>
 
@@ -25,7 +30,9 @@ namespace dpmap {
 template <class Cell>
 class DPMap final : private PruneListener {
  public:
-  using Entries = typename ObservationMap<Cell>::Entries;
+  using Grid = ObservationMap<Cell>;
+  using Entry = typename Grid::Entry;
+  using Slot = typename Grid::Slot;
 
   DPMap() = default;
   DPMap(const DPMap&) = delete;
@@ -33,103 +40,69 @@ class DPMap final : private PruneListener {
 
   AncestryTree& tree() { return tree_; }
   const AncestryTree& tree() const { return tree_; }
-  const ObservationMap<Cell>& cells() const { return grid_; }
+  const Grid& cells() const { return grid_; }
 
   /// The value of `node`'s map at `c`: the entry of its nearest ancestor-or-self that wrote c,
   /// or nullptr for unknown. Thread-safe against other reads once `prepareReads()` was called
   /// after the last structural change.
   const Cell* read(NodeId node, CellIndex c) const {
-    const Entries* e = grid_.find(c);
-    if (!e || e->empty()) return nullptr;
-    // Nodes newer than the index: check their own entries while walking up.
+    const Slot* s = grid_.find(c);
+    if (!s || s->empty()) return nullptr;
+    if (!indexFresh()) return readByWalk(node, s->entries);
+    // Nodes newer than the index have their own entries in the unsorted tail.
     while (node != kNoNode && !isIndexed(node)) {
-      if (const auto* own = ObservationMap<Cell>::findEntry(*e, node)) return &own->value;
+      if (const Entry* own = findInTail(*s, node)) return &own->value;
       node = tree_.node(node).parent;
     }
-    if (node == kNoNode) return nullptr;
-    if (!indexFresh()) return readByWalk(node, *e);
-    const uint32_t p = pre_[node];
-    const Cell* best = nullptr;
-    uint32_t best_pre = 0;
-    for (const auto& en : *e) {
-      if (!isIndexed(en.node)) continue;
-      const uint32_t a = pre_[en.node];
-      // Ancestor test by interval; among ancestors, the deepest has the largest pre-order.
-      if (a <= p && p < end_[en.node] && (!best || a >= best_pre)) {
-        best = &en.value;
-        best_pre = a;
-      }
-    }
-    return best;
+    return node == kNoNode ? nullptr : readIndexed(pre_[node], *s);
   }
 
   /// The same answer by walking the ancestry (O(depth * entries)); the reference for tests.
   const Cell* readByWalk(NodeId node, CellIndex c) const {
-    const Entries* e = grid_.find(c);
-    return (e && !e->empty()) ? readByWalk(node, *e) : nullptr;
+    const Slot* s = grid_.find(c);
+    return (s && !s->empty()) ? readByWalk(node, s->entries) : nullptr;
   }
 
   /// The node's own entry at c, created as a copy of the inherited value (or Cell{} if the
   /// cell is unknown to the node, then *was_unknown = true). Appends c to the node's cell list.
   Cell& write(NodeId node, CellIndex c, bool* was_unknown = nullptr) {
     if (!tree_.valid(node)) throw InvalidArgument("DPMap::write: invalid node");
-    Entries& e = grid_.at(c);
+    Slot& s = grid_.at(c);
     // While a fresh node writes its scan with no other node writing in between (how sensor
-    // models insert), its entry in a cell, if any, is the cell's last one: no scan needed.
+    // models insert), its entry in a cell, if any, is the cell's last one: no search needed.
     if (node != writer_) {
       ++write_epoch_;
       writer_ = node;
     }
     if (start_epoch_.size() <= node) start_epoch_.resize(tree_.capacity(), 0);
     if (tree_.node(node).cells.empty()) start_epoch_[node] = write_epoch_;
+    Entry* own = nullptr;
     if (start_epoch_[node] == write_epoch_) {
-      if (!e.empty() && e.back().node == node) {
-        if (was_unknown) *was_unknown = false;
-        return e.back().value;
-      }
-    } else if (auto* own = ObservationMap<Cell>::findEntry(e, node)) {
+      if (s.entries.size() > s.sorted && s.entries.back().node == node) own = &s.entries.back();
+    } else {
+      own = findOwn(s, node);
+    }
+    if (own) {
       if (was_unknown) *was_unknown = false;
       return own->value;
     }
     const NodeId parent = tree_.node(node).parent;
     const Cell* inherited = parent == kNoNode ? nullptr : read(parent, c);
     if (was_unknown) *was_unknown = inherited == nullptr;
-    e.push_back({node, inherited ? *inherited : Cell{}});
+    const Cell init = inherited ? *inherited : Cell{};
+    s.entries.push_back({node, Grid::kNoUp, init});
+    if (indexFresh() && isIndexed(node)) tail_has_indexed_ = true;
+    markDirty(s, 0);
     tree_.node(node).cells.push_back(c);
     ++entry_count_;
-    return e.back().value;
+    return s.entries.back().value;
   }
 
   /// Rebuilds the ancestry index if the tree's structure changed. Call before parallel reads.
   void prepareReads() const {
     if (indexFresh()) return;
-    const std::size_t n = tree_.capacity();
-    pre_.assign(n, 0);
-    end_.assign(n, 0);
-    stamp_.assign(n, 0);
-    ++epoch_;
-    if (epoch_ == 0) epoch_ = 1;
-    uint32_t counter = 0;
-    // Iterative pre-order DFS from the root.
-    std::vector<std::pair<NodeId, std::size_t>> stack;
-    if (tree_.root() != kNoNode) stack.push_back({tree_.root(), 0});
-    while (!stack.empty()) {
-      auto& [id, next_child] = stack.back();
-      if (next_child == 0) {
-        pre_[id] = counter++;
-        stamp_[id] = epoch_;
-      }
-      const auto& ch = tree_.node(id).children;
-      if (next_child < ch.size()) {
-        const NodeId c = ch[next_child++];
-        stack.push_back({c, 0});
-      } else {
-        end_[id] = counter;
-        stack.pop_back();
-      }
-    }
-    index_version_ = tree_.structureVersion();
-    index_valid_ = true;
+    rebuildIndex();
+    sortDirtyCells();
   }
 
   /// Makes the tree minimal (see AncestryTree::prune) and keeps the cells consistent.
@@ -138,7 +111,26 @@ class DPMap final : private PruneListener {
     // Merges move entries anywhere in a cell: no node may use the fast path across a prune.
     ++write_epoch_;
     writer_ = kNoNode;
+    // Index every node as the tree is now: where merged nodes collide in a cell, the deeper
+    // one (larger pre-order) wins. Deletions and merges are only recorded during the tree's
+    // prune and applied per cell afterwards, in one pass over each affected cell.
+    rebuildIndex();
+    const std::size_t n = tree_.capacity();
+    if (gone_.size() < n) {
+      gone_.resize(n, 0);
+      alias_.resize(n, kNoNode);
+      seen_.resize(n, 0);
+      seen_at_.resize(n, 0);
+    }
+    if (++prune_stamp_ == 0) {
+      std::fill(gone_.begin(), gone_.end(), 0);
+      prune_stamp_ = 1;
+    }
     tree_.prune(old_leaves, leaves, *this, report);
+    applyPrune();
+    rebuildIndex();
+    sortDirtyCells();
+    compactCellLists();
   }
 
   /// Approximate heap bytes of the tree, the grid and the read index.
@@ -151,53 +143,235 @@ class DPMap final : private PruneListener {
   std::size_t entryCount() const { return entry_count_; }
 
  private:
+  static constexpr uint32_t kPruned = 1;  // Slot::flags: a node with entries here was pruned
+  static constexpr uint32_t kDirty = 2;   // Slot::flags: listed in dirty_
+
   bool indexFresh() const { return index_valid_ && index_version_ == tree_.structureVersion(); }
   bool isIndexed(NodeId n) const { return n < stamp_.size() && stamp_[n] == epoch_; }
 
-  const Cell* readByWalk(NodeId node, const Entries& e) const {
-    for (NodeId n = node; n != kNoNode; n = tree_.node(n).parent)
-      if (const auto* own = ObservationMap<Cell>::findEntry(e, n)) return &own->value;
+  const Cell* readIndexed(uint32_t p, const Slot& s) const {
+    const Entry* e = s.entries.data();
+    // The last sorted entry at or before p in pre-order...
+    uint32_t lo = 0, hi = s.sorted;
+    while (lo < hi) {
+      const uint32_t mid = (lo + hi) / 2;
+      if (pre_[e[mid].node] <= p)
+        lo = mid + 1;
+      else
+        hi = mid;
+    }
+    // ...is the nearest ancestor if its interval holds p; otherwise the nearest ancestor is
+    // among the entries enclosing it (laminar intervals), found by climbing their links.
+    const Entry* best = nullptr;
+    for (uint32_t i = lo; i-- > 0;) {
+      if (end_[e[i].node] > p) {
+        best = &e[i];
+        break;
+      }
+      if (e[i].up == Grid::kNoUp) break;
+      i = e[i].up + 1;
+    }
+    if (tail_has_indexed_) {  // indexed nodes wrote since the last sort (not in the filter)
+      uint32_t best_pre = best ? pre_[best->node] : 0;
+      for (std::size_t i = s.sorted; i < s.entries.size(); ++i) {
+        const NodeId a = e[i].node;
+        if (isIndexed(a) && pre_[a] <= p && p < end_[a] && (!best || pre_[a] >= best_pre)) {
+          best = &e[i];
+          best_pre = pre_[a];
+        }
+      }
+    }
+    return best ? &best->value : nullptr;
+  }
+
+  static const Entry* findInTail(const Slot& s, NodeId node) {
+    for (std::size_t i = s.entries.size(); i-- > s.sorted;)
+      if (s.entries[i].node == node) return &s.entries[i];
     return nullptr;
   }
 
-  void onDelete(NodeId node, const std::vector<CellIndex>& cells) override {
-    for (CellIndex c : cells) {
-      const bool erased = ObservationMap<Cell>::eraseEntry(grid_.at(c), node);
-      (void)erased;
-      assert(erased);
-      --entry_count_;
+  Entry* findOwn(Slot& s, NodeId node) {
+    if (!indexFresh()) return const_cast<Entry*>(Grid::findEntry(s.entries, node));
+    if (isIndexed(node)) {
+      const uint32_t p = pre_[node];
+      const auto it =
+          std::lower_bound(s.entries.begin(), s.entries.begin() + s.sorted, p,
+                           [&](const Entry& en, uint32_t key) { return pre_[en.node] < key; });
+      if (it != s.entries.begin() + s.sorted && it->node == node) return &*it;
+      if (!tail_has_indexed_) return nullptr;
+    }
+    return const_cast<Entry*>(findInTail(s, node));
+  }
+
+  const Cell* readByWalk(NodeId node, const std::vector<Entry>& e) const {
+    for (NodeId n = node; n != kNoNode; n = tree_.node(n).parent)
+      if (const auto* own = Grid::findEntry(e, n)) return &own->value;
+    return nullptr;
+  }
+
+  void markDirty(Slot& s, uint32_t flags) const {
+    if (!(s.flags & kDirty)) dirty_.push_back(&s);
+    s.flags |= kDirty | flags;
+  }
+
+  /// Pre-order DFS numbering of the current tree.
+  void rebuildIndex() const {
+    const std::size_t n = tree_.capacity();
+    pre_.assign(n, 0);
+    end_.assign(n, 0);
+    stamp_.assign(n, 0);
+    if (++epoch_ == 0) epoch_ = 1;
+    uint32_t counter = 0;
+    dfs_.clear();
+    if (tree_.root() != kNoNode) dfs_.push_back({tree_.root(), 0});
+    while (!dfs_.empty()) {
+      auto& [id, next_child] = dfs_.back();
+      if (next_child == 0) {
+        pre_[id] = counter++;
+        stamp_[id] = epoch_;
+      }
+      const auto& ch = tree_.node(id).children;
+      if (next_child < ch.size()) {
+        const NodeId c = ch[next_child++];
+        dfs_.push_back({c, 0});
+      } else {
+        end_[id] = counter;
+        dfs_.pop_back();
+      }
+    }
+    index_version_ = tree_.structureVersion();
+    index_valid_ = true;
+    // Until the dirty cells are sorted, their tails may hold entries of indexed nodes.
+    tail_has_indexed_ = !dirty_.empty();
+  }
+
+  /// Sorts every dirty cell by the (fresh) index and links each entry to its nearest ancestor.
+  void sortDirtyCells() const {
+    const auto by_pre = [&](const Entry& a, const Entry& b) { return pre_[a.node] < pre_[b.node]; };
+    for (Slot* s : dirty_) {
+      auto& e = s->entries;
+      if ((s->flags & kPruned) || s->sorted == 0) {
+        std::sort(e.begin(), e.end(), by_pre);
+      } else if (s->sorted < e.size()) {
+        // The sorted head kept its order; sort the new tail and merge the two.
+        std::sort(e.begin() + s->sorted, e.end(), by_pre);
+        merge_buf_.resize(e.size());
+        std::merge(e.begin(), e.begin() + s->sorted, e.begin() + s->sorted, e.end(),
+                   merge_buf_.begin(), by_pre);
+        std::copy(merge_buf_.begin(), merge_buf_.end(), e.begin());
+      }
+      // Nearest enclosing entry of each, with a stack of the open intervals.
+      open_.clear();
+      for (uint32_t i = 0; i < e.size(); ++i) {
+        const uint32_t p = pre_[e[i].node];
+        while (!open_.empty() && end_[e[open_.back()].node] <= p) open_.pop_back();
+        e[i].up = open_.empty() ? Grid::kNoUp : open_.back();
+        open_.push_back(i);
+      }
+      s->sorted = static_cast<uint32_t>(e.size());
+      s->flags = 0;
+      if (e.capacity() > 16 && e.capacity() > 4 * e.size()) e.shrink_to_fit();
+    }
+    dirty_.clear();
+    tail_has_indexed_ = false;
+  }
+
+  NodeId resolve(NodeId n) const {
+    while (alias_stamp(n)) n = alias_[n];
+    return n;
+  }
+  bool alias_stamp(NodeId n) const { return gone_[n] == prune_stamp_ && alias_[n] != kNoNode; }
+
+  /// Applies the prune's deletions and merges to every cell they touched: entries of deleted
+  /// nodes go, entries of merged nodes take the survivor's id, and where two of them meet in a
+  /// cell the deeper node's value (the larger pre-order in the index built before the prune)
+  /// wins. Then drops repeated items from cell lists that became mostly repeats.
+  void applyPrune() {
+    for (Slot* s : dirty_) {
+      if (!(s->flags & kPruned)) continue;
+      if (++cell_stamp_ == 0) {
+        std::fill(seen_.begin(), seen_.end(), 0);
+        cell_stamp_ = 1;
+      }
+      auto& e = s->entries;
+      std::size_t out = 0;
+      for (std::size_t i = 0; i < e.size(); ++i) {
+        const Entry en = e[i];
+        if (gone_[en.node] == prune_stamp_ && alias_[en.node] == kNoNode) {  // deleted
+          --entry_count_;
+          continue;
+        }
+        const uint32_t depth_key = pre_[en.node];
+        const NodeId f = resolve(en.node);
+        if (seen_[f] == cell_stamp_) {  // the survivor already has an entry here
+          Entry& kept = e[seen_at_[f]];
+          if (depth_key > kept.up) kept = {f, depth_key, en.value};
+          --entry_count_;
+          ++tree_.node(f).repeated_cells;
+          continue;
+        }
+        seen_[f] = cell_stamp_;
+        seen_at_[f] = static_cast<uint32_t>(out);
+        e[out++] = {f, depth_key, en.value};  // `up` holds the depth key until sorted
+      }
+      e.resize(out);
     }
   }
 
-  void onMerge(NodeId from, NodeId into, bool from_is_child,
+  /// Cell lists are allowed repeats (merges append without searching); a list that became
+  /// mostly repeats is sorted and made unique, so lists stay O(cells the node holds).
+  void compactCellLists() {
+    for (NodeId id = 0; id < tree_.capacity(); ++id) {
+      if (!tree_.valid(id)) continue;
+      AncestryNode& n = tree_.node(id);
+      if (n.repeated_cells < 16 || 2 * n.repeated_cells < n.cells.size()) continue;
+      std::sort(n.cells.begin(), n.cells.end(),
+                [](CellIndex a, CellIndex b) { return a.y != b.y ? a.y < b.y : a.x < b.x; });
+      n.cells.erase(std::unique(n.cells.begin(), n.cells.end(),
+                                [](CellIndex a, CellIndex b) { return a.x == b.x && a.y == b.y; }),
+                    n.cells.end());
+      n.repeated_cells = 0;
+    }
+  }
+
+  void onDelete(NodeId node, const std::vector<CellIndex>& cells) override {
+    gone_[node] = prune_stamp_;
+    alias_[node] = kNoNode;
+    for (CellIndex c : cells) markDirty(grid_.at(c), kPruned);
+  }
+
+  void onMerge(NodeId from, NodeId into, bool /*from_is_child: the deeper node wins anyway*/,
                const std::vector<CellIndex>& from_cells,
                std::vector<CellIndex>& into_cells) override {
-    for (CellIndex c : from_cells) {
-      Entries& e = grid_.at(c);
-      auto* src = ObservationMap<Cell>::findEntry(e, from);
-      assert(src);
-      if (auto* dst = ObservationMap<Cell>::findEntry(e, into)) {
-        if (from_is_child) dst->value = src->value;  // the child's entry wins
-        ObservationMap<Cell>::eraseEntry(e, from);
-        --entry_count_;
-      } else {
-        src->node = into;
-        into_cells.push_back(c);
-      }
-    }
+    gone_[from] = prune_stamp_;
+    alias_[from] = into;
+    for (CellIndex c : from_cells) markDirty(grid_.at(c), kPruned);
+    into_cells.insert(into_cells.end(), from_cells.begin(), from_cells.end());
+    tree_.node(into).repeated_cells += tree_.node(from).repeated_cells;
   }
 
   AncestryTree tree_;
-  ObservationMap<Cell> grid_;
+  Grid grid_;
   NodeId writer_ = kNoNode;            // node of the last write()
   uint64_t write_epoch_ = 1;           // +1 whenever the writer changes or the tree is pruned
   std::vector<uint64_t> start_epoch_;  // epoch in which a fresh node began writing
   std::size_t entry_count_ = 0;
-  // Ancestry index (mutable: rebuilt lazily by const readers' preparation step).
+  // Ancestry index and the cells to sort when it is next rebuilt (mutable: prepareReads is a
+  // const preparation step for readers).
   mutable std::vector<uint32_t> pre_, end_, stamp_;
   mutable uint32_t epoch_ = 0;
   mutable uint64_t index_version_ = 0;
   mutable bool index_valid_ = false;
+  mutable bool tail_has_indexed_ = false;
+  mutable std::vector<Slot*> dirty_;
+  mutable std::vector<std::pair<NodeId, std::size_t>> dfs_;
+  mutable std::vector<uint32_t> open_;
+  mutable std::vector<Entry> merge_buf_;
+  // Pruning scratch, by node id: deleted or merged away in prune number `prune_stamp_` (with
+  // the survivor in alias_, kNoNode if deleted); seen_ / seen_at_ find repeats in one cell.
+  std::vector<uint32_t> gone_, seen_, seen_at_;
+  std::vector<NodeId> alias_;
+  uint32_t prune_stamp_ = 0, cell_stamp_ = 0;
 };
 
 /// MapView of one particle, for sensor models.

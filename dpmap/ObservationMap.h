@@ -2,13 +2,14 @@
 /// The observation map of DP-SLAM (thesis §4.2, §5.1): one grid shared by all particles. Each
 /// cell holds the entries written by the ancestry nodes that observed it, keyed by node id.
 /// The grid is stored in square tiles allocated on first write and grows automatically in any
-/// direction; reading a cell costs O(entries in that cell), independent of the map's size.
+/// direction; DPMap keeps each cell's entries in ancestry pre-order, so a read is a binary search.
 
 #include "dpmap/Types.h"
 
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -17,11 +18,20 @@ namespace dpmap {
 template <class Cell>
 class ObservationMap {
  public:
+  static constexpr uint32_t kNoUp = 0xffffffffu;
   struct Entry {
     NodeId node;
+    uint32_t up;  ///< DPMap: index of the nearest entry of an ancestor, or kNoUp
     Cell value;
   };
-  using Entries = std::vector<Entry>;
+  /// The entries of one cell. DPMap keeps entries[0, sorted) in the pre-order of its ancestry
+  /// index; entries written since then are appended unsorted. `flags` is DPMap's bookkeeping.
+  struct Slot {
+    std::vector<Entry> entries;
+    uint32_t sorted = 0;
+    uint32_t flags = 0;
+    bool empty() const { return entries.empty(); }
+  };
 
   static constexpr int kTileBits = 4;  // 16 x 16 cells per tile
   static constexpr int kTileSize = 1 << kTileBits;
@@ -30,13 +40,13 @@ class ObservationMap {
   ObservationMap(const ObservationMap&) = delete;
   ObservationMap& operator=(const ObservationMap&) = delete;
 
-  /// The entries of a cell, or nullptr if no node ever wrote inside its tile.
-  const Entries* find(CellIndex c) const {
+  /// The slot of a cell, or nullptr if no node ever wrote inside its tile.
+  const Slot* find(CellIndex c) const {
     const Tile* t = tile(c.x >> kTileBits, c.y >> kTileBits);
     return t ? &t->cells[local(c)] : nullptr;
   }
-  /// The entries of a cell, allocating (and growing the grid) as needed.
-  Entries& at(CellIndex c) {
+  /// The slot of a cell, allocating (and growing the grid) as needed. Slots never move.
+  Slot& at(CellIndex c) {
     const int32_t tx = c.x >> kTileBits, ty = c.y >> kTileBits;
     if (!inBounds(tx, ty)) grow(tx, ty);
     auto& slot = tiles_[index(tx, ty)];
@@ -47,25 +57,11 @@ class ObservationMap {
     return slot->cells[local(c)];
   }
 
-  static Entry* findEntry(Entries& e, NodeId node) {
-    // Newest entries are at the back, and most lookups are for recent nodes.
+  /// The entry of `node` in `e` by linear search, or nullptr.
+  static const Entry* findEntry(const std::vector<Entry>& e, NodeId node) {
     for (auto it = e.rbegin(); it != e.rend(); ++it)
       if (it->node == node) return &*it;
     return nullptr;
-  }
-  static const Entry* findEntry(const Entries& e, NodeId node) {
-    for (auto it = e.rbegin(); it != e.rend(); ++it)
-      if (it->node == node) return &*it;
-    return nullptr;
-  }
-  /// Removes the entry of `node` from `e` (order of the others is not kept). Returns false if
-  /// there was none.
-  static bool eraseEntry(Entries& e, NodeId node) {
-    Entry* p = findEntry(e, node);
-    if (!p) return false;
-    *p = e.back();
-    e.pop_back();
-    return true;
   }
 
   std::size_t tileCount() const { return tile_count_; }
@@ -76,7 +72,7 @@ class ObservationMap {
   int32_t maxX() const { return (tx0_ + tw_) * kTileSize; }
   int32_t maxY() const { return (ty0_ + th_) * kTileSize; }
 
-  /// Calls f(CellIndex, const Entries&) for every allocated cell with entries.
+  /// Calls f(CellIndex, const Slot&) for every allocated cell with entries.
   template <class F>
   void forEachCell(F&& f) const {
     for (int32_t j = 0; j < th_; ++j)
@@ -96,13 +92,13 @@ class ObservationMap {
     std::size_t b = tiles_.capacity() * sizeof(std::unique_ptr<Tile>) + tile_count_ * sizeof(Tile);
     for (const auto& t : tiles_)
       if (t)
-        for (const auto& e : t->cells) b += e.capacity() * sizeof(Entry);
+        for (const auto& e : t->cells) b += e.entries.capacity() * sizeof(Entry);
     return b;
   }
 
  private:
   struct Tile {
-    Entries cells[kTileSize * kTileSize];
+    Slot cells[kTileSize * kTileSize];
   };
   static std::size_t local(CellIndex c) {
     return static_cast<std::size_t>(((c.y & (kTileSize - 1)) << kTileBits) |
