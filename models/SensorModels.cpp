@@ -24,22 +24,27 @@ ThesisBinarySonarModel::ThesisBinarySonarModel(const ThesisBinaryOptions& o,
                                                const RangeScanData& scan)
     : o_(o), grid_(o.resolution_m), scan_(scan) {
   o_.validate();
+  for (const RangeBeam& b : scan_.beams)
+    rays_.push_back(
+        {b.origin.x_m, b.origin.y_m, std::cos(b.origin.theta_rad), std::sin(b.origin.theta_rad)});
 }
 
 double ThesisBinarySonarModel::squaredError(const dpmap::Pose2& pose,
                                             const dpmap::MapView<dpmap::BinaryCell>& map) const {
   double E = 0;
   const double half_width = o_.window_cells * o_.resolution_m;
-  for (const RangeBeam& b : scan_.beams) {
+  const double pc = std::cos(pose.theta_rad), ps = std::sin(pose.theta_rad);
+  for (std::size_t i = 0; i < scan_.beams.size(); ++i) {
+    const RangeBeam& b = scan_.beams[i];
     if (b.no_return) continue;
-    const dpmap::Pose2 s = pose.compose(b.origin);
-    const double c = std::cos(s.theta_rad), sn = std::sin(s.theta_rad);
+    double sx, sy, c, sn;
+    rays_[i].place(pose, pc, ps, sx, sy, c, sn);
     double sum = 0;
     int occupied = 0, known = 0;
     for (int k = -o_.window_cells; k <= o_.window_cells; ++k) {
       const double r = b.range_m + k * o_.resolution_m;
       if (r < 0) continue;
-      const dpmap::BinaryCell* cell = map.read(grid_.cellOf(s.x_m + r * c, s.y_m + r * sn));
+      const dpmap::BinaryCell* cell = map.read(grid_.cellOf(sx + r * c, sy + r * sn));
       if (!cell) continue;
       ++known;
       if (cell->occupied()) {
@@ -64,12 +69,14 @@ double ThesisBinarySonarModel::logLikelihood(const dpmap::Pose2& pose,
 
 void ThesisBinarySonarModel::insert(const dpmap::Pose2& pose,
                                     dpmap::MapUpdate<dpmap::BinaryCell>& map) const {
-  for (const RangeBeam& b : scan_.beams) {
+  const double pc = std::cos(pose.theta_rad), ps = std::sin(pose.theta_rad);
+  for (std::size_t i = 0; i < scan_.beams.size(); ++i) {
+    const RangeBeam& b = scan_.beams[i];
     if (b.no_return) continue;
-    const dpmap::Pose2 s = pose.compose(b.origin);  // eq. 15: endpoint at range along theta+beta
-    map.cell(grid_.cellOf(s.x_m + b.range_m * std::cos(s.theta_rad),
-                          s.y_m + b.range_m * std::sin(s.theta_rad)))
-        .state = dpmap::BinaryCell::kOccupied;
+    double sx, sy, c, sn;  // eq. 15: endpoint at range along theta + beta
+    rays_[i].place(pose, pc, ps, sx, sy, c, sn);
+    map.cell(grid_.cellOf(sx + b.range_m * c, sy + b.range_m * sn)).state =
+        dpmap::BinaryCell::kOccupied;
   }
 }
 
@@ -92,11 +99,16 @@ PenetrationModel::PenetrationModel(const PenetrationOptions& o, const RangeScanD
     : o_(o), grid_(o.resolution_m), scan_(scan) {
   o_.validate();
   const int n = scan.cone_aperture_rad > 0 ? o_.cone_rays : 1;
-  for (int i = 0; i < n; ++i)
-    ray_offsets_.push_back(n == 1 ? 0.0 : scan.cone_aperture_rad * (-0.5 + (i + 0.5) / n));
+  rays_per_beam_ = static_cast<std::size_t>(n);
+  for (const RangeBeam& b : scan_.beams)
+    for (int i = 0; i < n; ++i) {
+      const double off = n == 1 ? 0.0 : scan.cone_aperture_rad * (-0.5 + (i + 0.5) / n);
+      const double dir = b.origin.theta_rad + off;
+      rays_.push_back({b.origin.x_m, b.origin.y_m, std::cos(dir), std::sin(dir)});
+    }
 }
 
-double PenetrationModel::beamLikelihood(double wx, double wy, double dir, double range,
+double PenetrationModel::beamLikelihood(double wx, double wy, double wc, double ws, double range,
                                         const dpmap::MapView<dpmap::PenetrationCell>& map) const {
   const double inv_2s2 = 1.0 / (2 * o_.sigma_m * o_.sigma_m);
   const double norm = 1.0 / (std::sqrt(2 * kPi) * o_.sigma_m);
@@ -104,19 +116,17 @@ double PenetrationModel::beamLikelihood(double wx, double wy, double dir, double
                                  scan_.max_range_m > 0 ? scan_.max_range_m : 1e9);
   const double start_gauss = range - o_.trace_margin_sigmas * o_.sigma_m;
   double p_reach = 1.0, p = 0.0;
-  traceRay(grid_, wx, wy, std::cos(dir), std::sin(dir), length,
-           [&](dpmap::CellIndex c, double t0, double t1) {
-             const dpmap::PenetrationCell* cell = map.read(c);
-             const double opacity =
-                 (cell && cell->d_m > 0) ? cell->h / cell->d_m : o_.unknown_stop_per_m;
-             const double p_stop = 1.0 - std::exp(-(t1 - t0) * opacity);
-             if (t1 >= start_gauss) {
-               const double e = range - 0.5 * (t0 + t1);
-               p += p_reach * p_stop * norm * std::exp(-e * e * inv_2s2);
-             }
-             p_reach *= 1.0 - p_stop;
-             return p_reach > 1e-12;
-           });
+  traceRay(grid_, wx, wy, wc, ws, length, [&](dpmap::CellIndex c, double t0, double t1) {
+    const dpmap::PenetrationCell* cell = map.read(c);
+    const double opacity = (cell && cell->d_m > 0) ? cell->h / cell->d_m : o_.unknown_stop_per_m;
+    const double p_stop = 1.0 - std::exp(-(t1 - t0) * opacity);
+    if (t1 >= start_gauss) {
+      const double e = range - 0.5 * (t0 + t1);
+      p += p_reach * p_stop * norm * std::exp(-e * e * inv_2s2);
+    }
+    p_reach *= 1.0 - p_stop;
+    return p_reach > 1e-12;
+  });
   // Mixture with a uniform density over the sensor's range for unexplained readings.
   const double max_r = scan_.max_range_m > 0 ? scan_.max_range_m : 1.0 + range;
   return (1 - o_.outlier_probability) * p + o_.outlier_probability / max_r;
@@ -125,14 +135,17 @@ double PenetrationModel::beamLikelihood(double wx, double wy, double dir, double
 double PenetrationModel::logLikelihood(const dpmap::Pose2& pose,
                                        const dpmap::MapView<dpmap::PenetrationCell>& map) const {
   double ll = 0;
+  const double pc = std::cos(pose.theta_rad), ps = std::sin(pose.theta_rad);
   for (std::size_t i = 0; i < scan_.beams.size(); i += o_.beam_stride) {
     const RangeBeam& b = scan_.beams[i];
     if (b.no_return) continue;
-    const dpmap::Pose2 s = pose.compose(b.origin);
     double sum = 0;
-    for (double off : ray_offsets_)
-      sum += beamLikelihood(s.x_m, s.y_m, s.theta_rad + off, b.range_m, map);
-    ll += std::log(sum / static_cast<double>(ray_offsets_.size()));
+    for (std::size_t k = 0; k < rays_per_beam_; ++k) {
+      double wx, wy, wc, ws;
+      rays_[i * rays_per_beam_ + k].place(pose, pc, ps, wx, wy, wc, ws);
+      sum += beamLikelihood(wx, wy, wc, ws, b.range_m, map);
+    }
+    ll += std::log(sum / static_cast<double>(rays_per_beam_));
   }
   return ll;
 }
@@ -142,6 +155,7 @@ void PenetrationModel::insert(const dpmap::Pose2& pose,
   // Every ray of a cone ends at the reading: each end cell gets a full stop. Only one of them
   // holds the obstacle; later beams passing through the others add to their d and clear them.
   const float stop_share = 1.0f;
+  const double pc = std::cos(pose.theta_rad), ps = std::sin(pose.theta_rad);
   for (std::size_t i = 0; i < scan_.beams.size(); i += o_.beam_stride) {
     const RangeBeam& b = scan_.beams[i];
     // A no-return beam says the space ahead is free up to max range; tracing all of a laser's
@@ -149,16 +163,15 @@ void PenetrationModel::insert(const dpmap::Pose2& pose,
     const double length =
         b.no_return ? std::min(scan_.max_range_m, o_.no_return_trace_m) : b.range_m;
     if (!(length > 0)) continue;
-    const dpmap::Pose2 s = pose.compose(b.origin);
-    for (double off : ray_offsets_) {
-      const double dir = s.theta_rad + off;
-      traceRay(grid_, s.x_m, s.y_m, std::cos(dir), std::sin(dir), length,
-               [&](dpmap::CellIndex c, double t0, double t1) {
-                 dpmap::PenetrationCell& cell = map.cell(c);
-                 cell.d_m += static_cast<float>(t1 - t0);
-                 if (!b.no_return && t1 >= length) cell.h += stop_share;
-                 return true;
-               });
+    for (std::size_t k = 0; k < rays_per_beam_; ++k) {
+      double wx, wy, wc, ws;
+      rays_[i * rays_per_beam_ + k].place(pose, pc, ps, wx, wy, wc, ws);
+      traceRay(grid_, wx, wy, wc, ws, length, [&](dpmap::CellIndex c, double t0, double t1) {
+        dpmap::PenetrationCell& cell = map.cell(c);
+        cell.d_m += static_cast<float>(t1 - t0);
+        if (!b.no_return && t1 >= length) cell.h += stop_share;
+        return true;
+      });
     }
   }
 }

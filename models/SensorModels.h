@@ -29,6 +29,21 @@ struct RangeScanData {
   double cone_aperture_rad = 0;  ///< full cone angle of each beam (0 for a laser)
 };
 
+/// A ray of a scan in the robot frame, with its direction's cosine and sine precomputed, so
+/// placing it at a particle's pose costs one sine and cosine per pose, not per ray.
+struct RobotRay {
+  double x_m, y_m;  ///< sensor position in the robot frame
+  double c, s;      ///< direction cosine and sine in the robot frame
+  /// The ray in the world frame for a pose with heading cosine pc and sine ps.
+  void place(const dpmap::Pose2& pose, double pc, double ps, double& wx, double& wy, double& wc,
+             double& ws) const {
+    wx = pose.x_m + pc * x_m - ps * y_m;
+    wy = pose.y_m + ps * x_m + pc * y_m;
+    wc = pc * c - ps * s;
+    ws = ps * c + pc * s;
+  }
+};
+
 struct ThesisBinaryOptions {
   double resolution_m = 0.01;  ///< thesis: 1 cm cells
   int window_cells = 5;        ///< eq. 16: occupied cells within +-5 cells of the range
@@ -56,6 +71,7 @@ class ThesisBinarySonarModel final : public dpmap::SensorModel<dpmap::BinaryCell
   ThesisBinaryOptions o_;
   dpmap::GridGeometry grid_;
   const RangeScanData& scan_;
+  std::vector<RobotRay> rays_;  // one per beam
 };
 
 struct PenetrationOptions {
@@ -85,12 +101,13 @@ class PenetrationModel final : public dpmap::SensorModel<dpmap::PenetrationCell>
               dpmap::MapUpdate<dpmap::PenetrationCell>& map) const override;
 
  private:
-  double beamLikelihood(double wx, double wy, double dir, double range,
+  double beamLikelihood(double wx, double wy, double wc, double ws, double range,
                         const dpmap::MapView<dpmap::PenetrationCell>& map) const;
   PenetrationOptions o_;
   dpmap::GridGeometry grid_;
   const RangeScanData& scan_;
-  std::vector<double> ray_offsets_;  // angles of the rays across the cone
+  std::size_t rays_per_beam_ = 1;  // rays across each cone (1 for a laser)
+  std::vector<RobotRay> rays_;     // beam i's rays at [i * rays_per_beam_, (i+1) * ...)
 };
 
 }  // namespace dpslam::models
