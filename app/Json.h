@@ -58,6 +58,9 @@ class Json {
   Json& operator[](const std::string& key);
   /// Object: the value under `key`, or nullptr.
   const Json* find(const std::string& key) const;
+  /// Object keys, and the values of an object or the items of an array, in order.
+  const std::vector<std::string>& keys() const { return keys_; }
+  const std::vector<Json>& values() const { return items_; }
   /// Number of array items or object members (0 for scalars).
   std::size_t size() const { return items_.size(); }
 

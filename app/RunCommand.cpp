@@ -10,6 +10,7 @@
 #include "app/Json.h"
 #include "app/LogReader.h"
 #include "app/MapWriters.h"
+#include "app/RunModes.h"
 #include "app/RunSupport.h"
 #include "app/SimulateConfig.h"
 #include "app/TrajectoryIO.h"
@@ -86,113 +87,52 @@ RunArgs parseArgs(const Args& args) {
 }
 
 template <class Cell>
-GridExport exportMap(const dpmap::DPMap<Cell>& map, dpmap::NodeId node, double res,
-                     double export_res);
-
-template <>
-GridExport exportMap(const dpmap::DPMap<dpmap::BinaryCell>& map, dpmap::NodeId node, double res,
-                     double export_res) {
-  return exportGrid(map, res, export_res, [&](dpmap::CellIndex c) -> float {
-    const dpmap::BinaryCell* v = map.read(node, c);
-    return v ? (v->occupied() ? 1.0f : 0.0f) : -1.0f;
-  });
+RunOutput runMode(const RunSettings& s, const Log& log, const dpmap::MotionModel& motion,
+                  const SensorFactory<Cell>& make_sensor, Progress& progress) {
+  const StepCallback on_step = [&](std::size_t done) { progress.update(done); };
+  return s.mode == "hierarchical" ? runHierarchical<Cell>(s, log, motion, make_sensor, on_step)
+                                  : runFlat<Cell>(s, log, motion, make_sensor, on_step);
 }
 
-template <>
-GridExport exportMap(const dpmap::DPMap<dpmap::PenetrationCell>& map, dpmap::NodeId node,
-                     double res, double export_res) {
-  return exportGrid(map, res, export_res, [&](dpmap::CellIndex c) -> float {
-    const dpmap::PenetrationCell* v = map.read(node, c);
-    if (!v || v->d_m <= 0) return -1.0f;
-    // Probability that a beam crossing the whole cell stops in it: 1 - exp(-res * h / d).
-    return static_cast<float>(1.0 - std::exp(-res * v->h / v->d_m));
-  });
-}
-
-template <class Cell, class MakeSensor>
-double runFilter(const RunSettings& s, const Log& log, const dpmap::MotionModel& motion,
-                 MakeSensor&& make_sensor, const std::string& out_dir, Json& summary) {
-  using Clock = std::chrono::steady_clock;
-  const auto t_start = Clock::now();
-  const std::clock_t cpu_start = std::clock();
-  dpmap::Rng rng(s.seed);
-  const dpmap::Pose2 start =
-      s.initial_pose_from_odometry ? log.steps.front().odometry : s.initial_pose;
-  dpmap::ParticleFilter<Cell> pf(s.filter, start);
-
-  std::ostringstream stats;
-  stats << "step,timestamp_s,predict_s,weight_s,resample_s,write_s,prune_s,step_s,ess,"
-           "resampled,tree_nodes,map_entries,rss_mb\n";
-  std::vector<StampedPose> filtered;
-  filtered.reserve(log.steps.size());
-  Progress progress(log.steps.size(), s.progress);
-  RunCounters counters;
-  const dpmap::Pose2* prev_odom = nullptr;
-  for (std::size_t t = 0; t < log.steps.size(); ++t) {
-    const LogStep& step = log.steps[t];
-    const dpmap::Pose2 u = prev_odom ? prev_odom->between(step.odometry) : dpmap::Pose2{0, 0, 0};
-    prev_odom = &step.odometry;
-    const models::RangeScanData scan = toScan(step, s, counters);
-    const auto sensor = make_sensor(scan);
-    const dpmap::StepStats st = pf.processStep(u, motion, *sensor, rng);
-    const double step_s = st.predict_s + st.weight_s + st.resample_s + st.write_s + st.prune_s;
-    filtered.push_back({step.timestamp_s, pf.particles()[pf.bestParticle()].pose});
-    char line[320];
-    std::snprintf(
-        line, sizeof line, "%zu,%.9f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%zu,%zu,%.1f\n", t,
-        step.timestamp_s, st.predict_s, st.weight_s, st.resample_s, st.write_s, st.prune_s, step_s,
-        st.ess, st.resampled ? 1 : 0, st.tree_nodes, st.map_entries, residentMegabytes());
-    stats << line;
-    counters.resampled += st.resampled ? 1 : 0;
-    progress.update(t + 1);
-  }
-  progress.finish();
-  const double wall_s = std::chrono::duration<double>(Clock::now() - t_start).count();
-  const double cpu_s = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
-
-  // The smoothed answer: the best final particle's whole path through its ancestry.
-  const std::size_t best = pf.bestParticle();
-  const auto path = pf.path(best);
-  std::vector<StampedPose> smoothed;
-  for (const auto& pp : path)
-    if (pp.generation >= 1 && pp.generation <= log.steps.size())
-      smoothed.push_back({log.steps[pp.generation - 1].timestamp_s, pp.pose});
-
-  const GridExport grid =
-      exportMap(pf.map(), pf.particles()[best].node, s.resolution_m, s.export_resolution_m);
+/// Writes every output of a run into `out_dir` (each through a temporary file) and fills the
+/// summary.
+void writeOutputs(const RunSettings& s, const Log& log, const RunOutput& r,
+                  const std::string& out_dir, Json& summary) {
+  const dpmap::Pose2 start = runStartPose(s, log);
   std::vector<dpmap::Pose2> path_poses, odom_poses;
-  for (const auto& p : smoothed) path_poses.push_back(p.pose);
+  for (const auto& p : r.smoothed) path_poses.push_back(p.pose);
   for (const auto& st : log.steps)
     odom_poses.push_back(start.compose(log.steps.front().odometry.between(st.odometry)));
 
   const auto out = [&](const char* name) { return (fs::path(out_dir) / name).string(); };
-  writeTum(out("trajectory.tum"), smoothed);
-  writeTum(out("trajectory_filtered.tum"), filtered);
-  writeMapPng(out("map.png"), grid);
-  writeMapWithPathPng(out("map_path.png"), grid, path_poses, &odom_poses);
-  writeGridmapGz(out("map.gridmap.gz"), grid);
-  writePgmYaml(out("map.pgm"), out("map.yaml"), grid);
-  writeOctomapBt(out("map.bt"), grid, s.octomap_height_m);
-  writeFileAtomic(out("stats.csv"), stats.str());
+  writeTum(out("trajectory.tum"), r.smoothed);
+  writeTum(out("trajectory_filtered.tum"), r.filtered);
+  writeMapPng(out("map.png"), r.grid);
+  writeMapWithPathPng(out("map_path.png"), r.grid, path_poses, &odom_poses);
+  writeGridmapGz(out("map.gridmap.gz"), r.grid);
+  writePgmYaml(out("map.pgm"), out("map.yaml"), r.grid);
+  writeOctomapBt(out("map.bt"), r.grid, s.octomap_height_m);
+  writeFileAtomic(out("stats.csv"), r.stats_csv);
 
   summary.set("completed", true);
+  summary.set("mode", s.mode);
   summary.set("steps", log.steps.size());
   summary.set("particles", s.filter.particles);
   summary.set("proposals_per_particle", s.filter.proposals_per_particle);
   summary.set("sensor_model", s.sensor_model);
   summary.set("sensor", s.sensor);
-  summary.set("resolution_m", s.resolution_m);
+  summary.set("resolution_m", s.sensor_opts.resolution_m);
   summary.set("seed", s.seed);
   summary.set("threads", s.filter.threads);
-  summary.set("wall_time_s", wall_s);
-  summary.set("cpu_time_s", cpu_s);
-  summary.set("time_per_step_s", wall_s / static_cast<double>(log.steps.size()));
+  summary.set("wall_time_s", r.wall_s);
+  summary.set("cpu_time_s", r.cpu_s);
+  summary.set("time_per_step_s", r.wall_s / static_cast<double>(log.steps.size()));
   summary.set("peak_rss_mb", peakResidentMegabytes());
-  summary.set("resampling_steps", counters.resampled);
-  summary.set("final_tree_nodes", pf.map().tree().size());
-  summary.set("final_map_entries", pf.map().entryCount());
-  summary.set("final_pose", Json::array({smoothed.back().pose.x_m, smoothed.back().pose.y_m,
-                                         smoothed.back().pose.theta_rad}));
+  summary.set("resampling_steps", r.counters.resampled);
+  for (std::size_t i = 0; i < r.summary.keys().size(); ++i)
+    summary.set(r.summary.keys()[i], r.summary.values()[i]);
+  const dpmap::Pose2& last = r.smoothed.back().pose;
+  summary.set("final_pose", Json::array({last.x_m, last.y_m, last.theta_rad}));
   Json input = Json::object();
   input.set("log", s.log_path);
   input.set("format", log.format);
@@ -200,10 +140,9 @@ double runFilter(const RunSettings& s, const Log& log, const dpmap::MotionModel&
   input.set("max_range_readings", log.stats.max_range_readings);
   input.set("empty_frames", log.stats.empty_frames);
   input.set("skipped_entries", log.stats.skipped_entries);
-  input.set("no_return_beams", counters.no_return_beams);
-  input.set("beams", counters.beams);
+  input.set("no_return_beams", r.counters.no_return_beams);
+  input.set("beams", r.counters.beams);
   summary.set("input", input);
-  return wall_s;
 }
 
 }  // namespace
@@ -228,22 +167,30 @@ int runCommand(const Args& args) {
   Json summary = Json::object();
   summary.set("completed", false);
   summary.set("config", a.config);
-  double wall_s = 0;
+  Progress progress(log.steps.size(), s.progress);
+  RunOutput result;
   if (s.sensor_model == "thesis-binary") {
-    wall_s = runFilter<dpmap::BinaryCell>(
+    result = runMode<dpmap::BinaryCell>(
         s, log, *motion,
-        [&](const models::RangeScanData& scan) {
-          return std::make_unique<models::ThesisBinarySonarModel>(s.thesis, scan);
+        [&](const models::RangeScanData& scan,
+            bool high) -> std::unique_ptr<dpmap::SensorModel<dpmap::BinaryCell>> {
+          return std::make_unique<models::ThesisBinarySonarModel>(
+              high ? s.high_sensor_opts.thesis : s.sensor_opts.thesis, scan);
         },
-        s.out_dir, summary);
+        progress);
   } else {
-    wall_s = runFilter<dpmap::PenetrationCell>(
+    result = runMode<dpmap::PenetrationCell>(
         s, log, *motion,
-        [&](const models::RangeScanData& scan) {
-          return std::make_unique<models::PenetrationModel>(s.penetration, scan);
+        [&](const models::RangeScanData& scan,
+            bool high) -> std::unique_ptr<dpmap::SensorModel<dpmap::PenetrationCell>> {
+          return std::make_unique<models::PenetrationModel>(
+              high ? s.high_sensor_opts.penetration : s.sensor_opts.penetration, scan);
         },
-        s.out_dir, summary);
+        progress);
   }
+  progress.finish();
+  writeOutputs(s, log, result, s.out_dir, summary);
+  const double wall_s = result.wall_s;
   writeFileAtomic((fs::path(s.out_dir) / "config.ini").string(), cfg.effectiveIni());
   writeFileAtomic((fs::path(s.out_dir) / "summary.json").string(), summary.dump());
   std::fprintf(stderr, "dpslam run: %zu steps, %zu particles, %.2f s, peak %.1f MB -> %s\n",

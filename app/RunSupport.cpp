@@ -17,6 +17,33 @@ std::string relativeTo(const std::string& config_path, const std::string& p) {
 }
 }  // namespace
 
+SensorSettings loadSensorSettings(Config& cfg, const std::string& sec, const std::string& model,
+                                  const SensorSettings& d) {
+  SensorSettings o = d;
+  o.resolution_m = cfg.getDouble(sec, "resolution_m", d.resolution_m, 1e-4, 100);
+  if (model == "thesis-binary") {
+    o.thesis.resolution_m = o.resolution_m;
+    o.thesis.window_cells =
+        static_cast<int>(cfg.getInt(sec, "window_cells", d.thesis.window_cells, 0, 1000));
+    o.thesis.sigma_m = cfg.getDouble(sec, "sigma_m", d.thesis.sigma_m, 1e-6, 100);
+  } else {
+    auto& p = o.penetration;
+    const auto& q = d.penetration;
+    p.resolution_m = o.resolution_m;
+    p.sigma_m = cfg.getDouble(sec, "sigma_m", q.sigma_m, 1e-6, 100);
+    p.unknown_stop_per_m =
+        cfg.getDouble(sec, "unknown_stop_per_m", q.unknown_stop_per_m, 1e-6, 1e6);
+    p.outlier_probability =
+        cfg.getDouble(sec, "outlier_probability", q.outlier_probability, 0, 0.999);
+    p.beam_stride = static_cast<std::size_t>(
+        cfg.getInt(sec, "beam_stride", static_cast<long>(q.beam_stride), 1, 10000));
+    p.cone_rays = static_cast<int>(cfg.getInt(sec, "cone_rays", q.cone_rays, 1, 64));
+    p.trace_margin_sigmas = cfg.getDouble(sec, "trace_margin_sigmas", q.trace_margin_sigmas, 0, 20);
+    p.no_return_trace_m = cfg.getDouble(sec, "no_return_trace_m", q.no_return_trace_m, 0, 1e4);
+  }
+  return o;
+}
+
 RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
   RunSettings s;
   s.log_path = relativeTo(config_path, cfg.requireString("input", "log"));
@@ -50,27 +77,26 @@ RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
     }
   }
 
+  s.mode = cfg.getChoice("filter", "mode", "flat", {"flat", "hierarchical"});
   s.sensor_model =
       cfg.getChoice("sensor", "model", "penetration", {"thesis-binary", "penetration"});
-  const double default_res = s.sensor_model == "thesis-binary" ? 0.01 : 1.0 / 35;
-  s.resolution_m = cfg.getDouble("sensor", "resolution_m", default_res, 1e-4, 100);
-  if (s.sensor_model == "thesis-binary") {
-    s.thesis.resolution_m = s.resolution_m;
-    s.thesis.window_cells = static_cast<int>(cfg.getInt("sensor", "window_cells", 5, 0, 1000));
-    s.thesis.sigma_m = cfg.getDouble("sensor", "sigma_m", 0.053, 1e-6, 100);
-  } else {
-    auto& p = s.penetration;
-    p.resolution_m = s.resolution_m;
-    p.sigma_m = cfg.getDouble("sensor", "sigma_m", p.sigma_m, 1e-6, 100);
-    p.unknown_stop_per_m =
-        cfg.getDouble("sensor", "unknown_stop_per_m", p.unknown_stop_per_m, 1e-6, 1e6);
-    p.outlier_probability =
-        cfg.getDouble("sensor", "outlier_probability", p.outlier_probability, 0, 0.999);
-    p.beam_stride = static_cast<std::size_t>(cfg.getInt("sensor", "beam_stride", 1, 1, 10000));
-    p.cone_rays = static_cast<int>(cfg.getInt("sensor", "cone_rays", 1, 1, 64));
-    p.trace_margin_sigmas = cfg.getDouble("sensor", "trace_margin_sigmas", 3.0, 0, 20);
-    p.no_return_trace_m = cfg.getDouble("sensor", "no_return_trace_m", 8.0, 0, 1e4);
-  }
+  SensorSettings defaults;
+  defaults.resolution_m = s.sensor_model == "thesis-binary" ? 0.01 : 1.0 / 35;
+  s.sensor_opts = loadSensorSettings(cfg, "sensor", s.sensor_model, defaults);
+
+  // The high level of hierarchical mode (read in either mode, so that switching the mode with
+  // --set keeps the config valid). DP-SLAM 0.1.1: 40-step segments.
+  s.segment_steps =
+      static_cast<std::size_t>(cfg.getInt("hierarchy", "segment_steps", 40, 1, 1000000));
+  s.scan_stride = static_cast<std::size_t>(cfg.getInt("hierarchy", "scan_stride", 1, 1, 1000000));
+  s.high_filter = s.filter;
+  s.high_filter.particles = static_cast<std::size_t>(
+      cfg.getInt("hierarchy", "particles", static_cast<long>(s.filter.particles), 1, 10000000));
+  s.high_filter.proposals_per_particle =
+      static_cast<std::size_t>(cfg.getInt("hierarchy", "proposals_per_particle", 1, 1, 1000));
+  s.high_filter.resample_ess_fraction =
+      cfg.getDouble("hierarchy", "resample_ess_fraction", s.filter.resample_ess_fraction, 0, 1);
+  s.high_sensor_opts = loadSensorSettings(cfg, "high_sensor", s.sensor_model, s.sensor_opts);
 
   s.out_dir = cfg.getString("output", "dir", "out/" + fs::path(config_path).stem().string());
   s.export_resolution_m = cfg.getDouble("output", "export_resolution_m", 0, 0, 100);

@@ -18,6 +18,13 @@
 
 namespace dpslam {
 
+/// One map's sensor-model parameters ([sensor], or [high_sensor] for the high level).
+struct SensorSettings {
+  double resolution_m = 0.05;
+  models::ThesisBinaryOptions thesis;
+  models::PenetrationOptions penetration;
+};
+
 struct RunSettings {
   // [input]
   std::string log_path;
@@ -31,11 +38,15 @@ struct RunSettings {
   uint64_t seed = 1;
   bool initial_pose_from_odometry = true;
   dpmap::Pose2 initial_pose;  ///< used when not from odometry ("zero" or "x y theta")
+  std::string mode = "flat";  ///< [filter] mode: flat | hierarchical
   // [sensor]
   std::string sensor_model = "penetration";  ///< thesis-binary | penetration
-  double resolution_m = 0.05;
-  models::ThesisBinaryOptions thesis;
-  models::PenetrationOptions penetration;
+  SensorSettings sensor_opts;
+  // [hierarchy] and [high_sensor]: the high level of hierarchical mode
+  std::size_t segment_steps = 40;
+  std::size_t scan_stride = 1;
+  dpmap::FilterOptions high_filter;
+  SensorSettings high_sensor_opts;
   // [output]
   std::string out_dir = "out";
   double export_resolution_m = 0;  ///< 0: export at the map's resolution
@@ -43,7 +54,12 @@ struct RunSettings {
   std::string progress = "auto";  ///< auto | bar | lines | off
 };
 
-/// Reads [input], [filter], [sensor] and [output] (not [motion]); errors name the key.
+/// Reads one sensor section for `model`, every key defaulting to `defaults`.
+SensorSettings loadSensorSettings(Config& cfg, const std::string& section, const std::string& model,
+                                  const SensorSettings& defaults);
+
+/// Reads [input], [filter], [sensor], [hierarchy], [high_sensor] and [output] (not [motion]);
+/// errors name the key.
 RunSettings loadRunSettings(Config& cfg, const std::string& config_path);
 
 /// Resolves sensor = auto from the log's content and checks the log has the chosen data and

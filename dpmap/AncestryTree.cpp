@@ -48,7 +48,7 @@ NodeId AncestryTree::addRoot(const Pose2& pose) {
 }
 
 NodeId AncestryTree::addChild(NodeId parent, const Pose2& pose, double log_weight,
-                              uint64_t generation) {
+                              uint64_t generation, uint64_t tag) {
   requireFinite(pose, "AncestryTree::addChild");
   if (std::isnan(log_weight)) throw InvalidArgument("AncestryTree::addChild: NaN weight");
   if (!valid(parent)) throw InvalidArgument("AncestryTree::addChild: invalid parent node");
@@ -58,7 +58,7 @@ NodeId AncestryTree::addChild(NodeId parent, const Pose2& pose, double log_weigh
   n.pose = pose;
   n.log_weight = log_weight;
   n.generation = generation;
-  n.path.push_back({generation, pose});
+  n.path.push_back({generation, pose, tag});
   nodes_[parent].children.push_back(id);
   return id;
 }

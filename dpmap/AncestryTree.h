@@ -21,6 +21,7 @@ namespace dpmap {
 struct PathPoint {
   uint64_t generation = 0;
   Pose2 pose;
+  uint64_t tag = 0;  ///< caller's data for the generation (hierarchical SLAM: the segment path)
 };
 
 struct AncestryNode {
@@ -70,7 +71,8 @@ class AncestryTree {
   /// Creates the root (generation 0). Only valid on an empty tree.
   NodeId addRoot(const Pose2& pose);
   /// Creates a new leaf under `parent` for generation `generation` with the given pose.
-  NodeId addChild(NodeId parent, const Pose2& pose, double log_weight, uint64_t generation);
+  NodeId addChild(NodeId parent, const Pose2& pose, double log_weight, uint64_t generation,
+                  uint64_t tag = 0);
 
   /// Makes the tree minimal. `leaves` holds the node of every current particle (one distinct
   /// leaf each); merged leaves are replaced by their survivor in place. `old_leaves` are the

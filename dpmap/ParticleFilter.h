@@ -76,11 +76,31 @@ class ParticleFilter {
   StepStats processStep(const Pose2& odometry, const MotionModel& motion,
                         const SensorModel<Cell>& sensor, Rng& rng) {
     requireFinite(odometry, "ParticleFilter::processStep (odometry)");
+    return generation(
+        [&](const Pose2& from, Rng& r, uint64_t&) { return motion.sample(from, odometry, r); },
+        [&](const Pose2&, const Pose2& pose, uint64_t, const MapView<Cell>& map) {
+          return sensor.logLikelihood(pose, map);
+        },
+        [&](const Pose2&, const Pose2& pose, uint64_t, MapUpdate<Cell>& update) {
+          sensor.insert(pose, update);
+        },
+        rng);
+  }
+
+  /// The generation itself, for any proposal and observation (hierarchical SLAM's high level
+  /// proposes whole segment paths):
+  ///   sample(from, rng, tag) -> new pose, may set `tag` (kept in the node's PathPoint);
+  ///   score(from, pose, tag, map) -> log-likelihood (called in parallel: thread-safe);
+  ///   insert(from, pose, tag, update) writes the observation into the new node's map;
+  /// `from` is the pose of the particle the proposal was drawn from.
+  template <class Sample, class Score, class Insert>
+  StepStats generation(Sample&& sample, Score&& score, Insert&& insert, Rng& rng) {
     StepStats st;
     ++generation_;
     rng();  // new per-particle streams for this generation
     const std::size_t P = particles_.size(), K = opt_.proposals_per_particle, N = P * K;
     proposals_.resize(N);
+    tags_.assign(N, 0);
     log_w_.resize(N);
 
     // 1. Predict: x_t ~ p(x_t | x_{t-1}, u_t), K samples per particle (thesis eq. 12-14).
@@ -88,7 +108,7 @@ class ParticleFilter {
     pool_.parallelFor(N, [&](std::size_t b, std::size_t e) {
       for (std::size_t j = b; j < e; ++j) {
         Rng r = rng.fork(j);
-        proposals_[j] = motion.sample(particles_[j / K].pose, odometry, r);
+        proposals_[j] = sample(particles_[j / K].pose, r, tags_[j]);
         requireFinite(proposals_[j], "motion model");
       }
     });
@@ -101,7 +121,8 @@ class ParticleFilter {
     pool_.parallelFor(N, [&](std::size_t b, std::size_t e) {
       for (std::size_t j = b; j < e; ++j) {
         const Particle& parent = particles_[j / K];
-        const double ll = sensor.logLikelihood(proposals_[j], NodeMapView<Cell>(map_, parent.node));
+        const double ll =
+            score(parent.pose, proposals_[j], tags_[j], NodeMapView<Cell>(map_, parent.node));
         if (std::isnan(ll)) throw InvalidArgument("sensor model returned a NaN log-likelihood");
         log_w_[j] = parent.log_weight + ll;
       }
@@ -130,15 +151,14 @@ class ParticleFilter {
     for (std::size_t i = 0; i < P; ++i) old_leaves_[i] = particles_[i].node;
     next_.resize(P);
     best_ = 0;
-    (void)best;
     const double uniform = -std::log(static_cast<double>(P));
     for (std::size_t i = 0; i < P; ++i) {
       const std::size_t j = ancestors_[i];
       const double lw = st.resampled ? uniform : std::log(w_[j]);
       const NodeId node =
-          map_.tree().addChild(particles_[j / K].node, proposals_[j], lw, generation_);
+          map_.tree().addChild(particles_[j / K].node, proposals_[j], lw, generation_, tags_[j]);
       NodeMapUpdate<Cell> update(map_, node);
-      sensor.insert(proposals_[j], update);
+      insert(particles_[j / K].pose, proposals_[j], tags_[j], update);
       next_[i] = {proposals_[j], lw, node};
       if (w_[j] > w_[ancestors_[best_]]) best_ = i;  // the best surviving proposal
     }
@@ -161,7 +181,7 @@ class ParticleFilter {
   const DPMap<Cell>& map() const { return map_; }
   /// Index of the particle that descends from the highest-weighted proposal of the last step.
   std::size_t bestParticle() const { return best_; }
-  uint64_t generation() const { return generation_; }
+  uint64_t generationCount() const { return generation_; }
   /// A particle's whole trajectory through its ancestry, oldest first (DP-SLAM's smoothed path).
   std::vector<PathPoint> path(std::size_t particle) const {
     return map_.tree().pathOf(particles_.at(particle).node);
@@ -179,6 +199,7 @@ class ParticleFilter {
   DPMap<Cell> map_;
   std::vector<Particle> particles_, next_;
   std::vector<Pose2> proposals_;
+  std::vector<uint64_t> tags_;
   std::vector<double> log_w_, w_;
   std::vector<std::size_t> ancestors_;
   std::vector<NodeId> old_leaves_, leaves_;

@@ -1,0 +1,232 @@
+#include "app/RunModes.h"
+
+#include "dpmap/Hierarchy.h"
+#include "dpmap/ParticleFilter.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <future>
+#include <sstream>
+
+namespace dpslam {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+template <class Cell>
+GridExport exportMap(const dpmap::DPMap<Cell>& map, dpmap::NodeId node, double res,
+                     double export_res);
+
+template <>
+GridExport exportMap(const dpmap::DPMap<dpmap::BinaryCell>& map, dpmap::NodeId node, double res,
+                     double export_res) {
+  return exportGrid(map, res, export_res, [&](dpmap::CellIndex c) -> float {
+    const dpmap::BinaryCell* v = map.read(node, c);
+    return v ? (v->occupied() ? 1.0f : 0.0f) : -1.0f;
+  });
+}
+
+template <>
+GridExport exportMap(const dpmap::DPMap<dpmap::PenetrationCell>& map, dpmap::NodeId node,
+                     double res, double export_res) {
+  return exportGrid(map, res, export_res, [&](dpmap::CellIndex c) -> float {
+    const dpmap::PenetrationCell* v = map.read(node, c);
+    if (!v || v->d_m <= 0) return -1.0f;
+    // Probability that a beam crossing the whole cell stops in it: 1 - exp(-res * h / d).
+    return static_cast<float>(1.0 - std::exp(-res * v->h / v->d_m));
+  });
+}
+
+const char* kStatsHeader =
+    "step,timestamp_s,predict_s,weight_s,resample_s,write_s,prune_s,step_s,ess,resampled,"
+    "tree_nodes,map_entries,rss_mb,level\n";
+
+void statsRow(std::ostringstream& out, std::size_t step, double t_s, const dpmap::StepStats& st,
+              const char* level) {
+  const double step_s = st.predict_s + st.weight_s + st.resample_s + st.write_s + st.prune_s;
+  char line[360];
+  std::snprintf(line, sizeof line,
+                "%zu,%.9f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%zu,%zu,%.1f,%s\n", step, t_s,
+                st.predict_s, st.weight_s, st.resample_s, st.write_s, st.prune_s, step_s, st.ess,
+                st.resampled ? 1 : 0, st.tree_nodes, st.map_entries, residentMegabytes(), level);
+  out << line;
+}
+
+/// The odometry increment of step t in the robot frame (zero for the first step).
+dpmap::Pose2 increment(const Log& log, std::size_t t) {
+  return t == 0 ? dpmap::Pose2{0, 0, 0} : log.steps[t - 1].odometry.between(log.steps[t].odometry);
+}
+
+double cpuSeconds(std::clock_t since) {
+  return static_cast<double>(std::clock() - since) / CLOCKS_PER_SEC;
+}
+
+}  // namespace
+
+dpmap::Pose2 runStartPose(const RunSettings& s, const Log& log) {
+  return s.initial_pose_from_odometry ? log.steps.front().odometry : s.initial_pose;
+}
+
+template <class Cell>
+RunOutput runFlat(const RunSettings& s, const Log& log, const dpmap::MotionModel& motion,
+                  const SensorFactory<Cell>& make_sensor, const StepCallback& on_step) {
+  const auto t_start = Clock::now();
+  const std::clock_t cpu_start = std::clock();
+  RunOutput out;
+  dpmap::Rng rng(s.seed);
+  dpmap::ParticleFilter<Cell> pf(s.filter, runStartPose(s, log));
+  std::ostringstream stats;
+  stats << kStatsHeader;
+  out.filtered.reserve(log.steps.size());
+  for (std::size_t t = 0; t < log.steps.size(); ++t) {
+    const LogStep& step = log.steps[t];
+    const models::RangeScanData scan = toScan(step, s, out.counters);
+    const auto sensor = make_sensor(scan, false);
+    const dpmap::StepStats st = pf.processStep(increment(log, t), motion, *sensor, rng);
+    out.filtered.push_back({step.timestamp_s, pf.particles()[pf.bestParticle()].pose});
+    statsRow(stats, t, step.timestamp_s, st, "flat");
+    out.counters.resampled += st.resampled ? 1 : 0;
+    on_step(t + 1);
+  }
+  out.wall_s = std::chrono::duration<double>(Clock::now() - t_start).count();
+  out.cpu_s = cpuSeconds(cpu_start);
+
+  // The smoothed answer: the best final particle's whole path through its ancestry.
+  const std::size_t best = pf.bestParticle();
+  for (const auto& pp : pf.path(best))
+    if (pp.generation >= 1 && pp.generation <= log.steps.size())
+      out.smoothed.push_back({log.steps[pp.generation - 1].timestamp_s, pp.pose});
+  out.grid = exportMap(pf.map(), pf.particles()[best].node, s.sensor_opts.resolution_m,
+                       s.export_resolution_m);
+  out.stats_csv = stats.str();
+  out.summary.set("final_tree_nodes", pf.map().tree().size());
+  out.summary.set("final_map_entries", pf.map().entryCount());
+  return out;
+}
+
+template <class Cell>
+RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::MotionModel& motion,
+                          const SensorFactory<Cell>& make_sensor, const StepCallback& on_step) {
+  const auto t_start = Clock::now();
+  const std::clock_t cpu_start = std::clock();
+  RunOutput out;
+  const std::size_t T = log.steps.size(), L = s.segment_steps;
+  const std::size_t segments = (T + L - 1) / L;
+  // One seed drives both levels: each segment's low-level filter and the high level draw from
+  // their own streams, so running the levels concurrently does not change the result.
+  const dpmap::Rng base(s.seed);
+  dpmap::Rng high_rng = base.fork(0);
+  const dpmap::Pose2 start = runStartPose(s, log);
+  dpmap::HighLevelFilter<Cell> high(s.high_filter, start);
+
+  // Per segment: the low level's summary, the scans (kept for the high level and for the
+  // final path), and the low level's best pose at each step (segment frame).
+  struct SegmentData {
+    std::size_t first = 0;
+    dpmap::SegmentSummary summary;
+    std::vector<models::RangeScanData> scans;
+    std::vector<dpmap::Pose2> low_best;
+  };
+  std::vector<SegmentData> segs(segments);
+  std::vector<dpmap::Pose2> high_best_end(segments);  // best high-level pose after segment k
+  std::ostringstream low_stats, high_stats;
+  low_stats << kStatsHeader;
+
+  // The high level of segment k runs on its own thread while the low level does segment k+1.
+  std::future<void> high_job;
+  std::size_t high_resampled = 0;
+  const auto runHigh = [&](std::size_t k) {
+    SegmentData& d = segs[k];
+    std::vector<std::unique_ptr<dpmap::SensorModel<Cell>>> models;
+    std::vector<const dpmap::SensorModel<Cell>*> ptrs;
+    for (const auto& scan : d.scans) {
+      models.push_back(scan.beams.empty() ? nullptr : make_sensor(scan, true));
+      ptrs.push_back(models.back().get());
+    }
+    const dpmap::StepStats st = high.processSegment(d.summary, ptrs, s.scan_stride, high_rng);
+    const auto& hp = high.filter().particles();
+    high_best_end[k] = hp[high.filter().bestParticle()].pose;
+    high_resampled += st.resampled ? 1 : 0;
+    const std::size_t last = d.first + d.summary.steps() - 1;
+    statsRow(high_stats, last, log.steps[last].timestamp_s, st, "high");
+  };
+
+  for (std::size_t k = 0; k < segments; ++k) {
+    SegmentData& d = segs[k];
+    d.first = k * L;
+    const std::size_t n = std::min(L, T - d.first);
+    dpmap::Rng low_rng = base.fork(k + 1);
+    dpmap::ParticleFilter<Cell> low(s.filter, dpmap::Pose2{0, 0, 0});
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t t = d.first + i;
+      const LogStep& step = log.steps[t];
+      d.scans.push_back(toScan(step, s, out.counters));
+      const auto sensor = make_sensor(d.scans.back(), false);
+      // The first step of a segment moves from the previous segment's last pose (the origin).
+      const dpmap::StepStats st = low.processStep(increment(log, t), motion, *sensor, low_rng);
+      d.low_best.push_back(low.particles()[low.bestParticle()].pose);
+      statsRow(low_stats, t, step.timestamp_s, st, "low");
+      out.counters.resampled += st.resampled ? 1 : 0;
+      on_step(t + 1);
+    }
+    d.summary = dpmap::summarizeSegment(low, n);
+    if (high_job.valid()) high_job.get();  // segment k-1's high level
+    high_job = std::async(std::launch::async, runHigh, k);
+  }
+  if (high_job.valid()) high_job.get();
+  out.wall_s = std::chrono::duration<double>(Clock::now() - t_start).count();
+  out.cpu_s = cpuSeconds(cpu_start);
+
+  // The smoothed path: the final best high-level particle's segments, each refined by the
+  // low-level path it drew (the PathPoint's tag), composed onto the previous segment's end.
+  const auto& hpf = high.filter();
+  const std::size_t best = hpf.bestParticle();
+  dpmap::Pose2 seg_start = start;
+  for (const auto& pp : hpf.path(best)) {
+    if (pp.generation < 1 || pp.generation > segments) continue;
+    const SegmentData& d = segs[pp.generation - 1];
+    const auto poses = dpmap::composeSegment(seg_start, d.summary.paths.at(pp.tag));
+    for (std::size_t i = 0; i < poses.size(); ++i)
+      out.smoothed.push_back({log.steps[d.first + i].timestamp_s, poses[i]});
+    seg_start = pp.pose;
+  }
+  // The filtered estimate: the best high-level pose at the segment's start composed with the
+  // low level's best pose at the step.
+  for (std::size_t k = 0; k < segments; ++k) {
+    const dpmap::Pose2 origin = k == 0 ? start : high_best_end[k - 1];
+    for (std::size_t i = 0; i < segs[k].low_best.size(); ++i)
+      out.filtered.push_back(
+          {log.steps[segs[k].first + i].timestamp_s, origin.compose(segs[k].low_best[i])});
+  }
+  out.grid = exportMap(hpf.map(), hpf.particles()[best].node, s.high_sensor_opts.resolution_m,
+                       s.export_resolution_m);
+  out.stats_csv = low_stats.str() + high_stats.str();
+  out.summary.set("final_tree_nodes", hpf.map().tree().size());
+  out.summary.set("final_map_entries", hpf.map().entryCount());
+  out.summary.set("segments", segments);
+  out.summary.set("segment_steps", L);
+  out.summary.set("high_level_particles", s.high_filter.particles);
+  out.summary.set("high_level_resampling_steps", high_resampled);
+  return out;
+}
+
+template RunOutput runFlat<dpmap::BinaryCell>(const RunSettings&, const Log&,
+                                              const dpmap::MotionModel&,
+                                              const SensorFactory<dpmap::BinaryCell>&,
+                                              const StepCallback&);
+template RunOutput runFlat<dpmap::PenetrationCell>(const RunSettings&, const Log&,
+                                                   const dpmap::MotionModel&,
+                                                   const SensorFactory<dpmap::PenetrationCell>&,
+                                                   const StepCallback&);
+template RunOutput runHierarchical<dpmap::BinaryCell>(const RunSettings&, const Log&,
+                                                      const dpmap::MotionModel&,
+                                                      const SensorFactory<dpmap::BinaryCell>&,
+                                                      const StepCallback&);
+template RunOutput runHierarchical<dpmap::PenetrationCell>(
+    const RunSettings&, const Log&, const dpmap::MotionModel&,
+    const SensorFactory<dpmap::PenetrationCell>&, const StepCallback&);
+
+}  // namespace dpslam
