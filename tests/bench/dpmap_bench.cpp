@@ -14,7 +14,9 @@
 
 #include <cmath>
 #include <fstream>
+#include <memory>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -130,6 +132,102 @@ void BM_SonarStepAfter(benchmark::State& s) {
   stepBenchmark<BinaryCell, SonarLike>(s, warm);
 }
 
+// Near the limit: a DP-map read against a read of a plain per-particle occupancy array, with
+// the same access pattern (every particle reads the 16 x 11 cells of its sonar windows).
+// P = 200 particles after 300 steps on a 2 m circle at 1 cm cells; the plain arrays are the
+// particles' maps materialised over the written area (one byte per cell per particle).
+struct ReadFixture {
+  static constexpr std::size_t kParticles = 200;
+  std::unique_ptr<ParticleFilter<BinaryCell>> pf;
+  std::vector<std::vector<CellIndex>> pattern;  // per particle
+  int32_t x0 = 0, y0 = 0, w = 0, h = 0;
+  std::vector<std::vector<uint8_t>> plain;  // per particle: 0 unknown, 1 free, 2 occupied
+
+  ReadFixture() {
+    FilterOptions opt;
+    opt.particles = kParticles;
+    opt.resampling = ResamplingScheme::kSystematic;
+    pf = std::make_unique<ParticleFilter<BinaryCell>>(opt, Pose2{0, 0, 0});
+    BenchMotion motion;
+    SonarLike sensor;
+    Rng rng(7);
+    const Pose2 u{0.05, 0, 0.05 / 2.0};  // 2 m radius circle
+    for (int i = 0; i < 300; ++i) pf->processStep(u, motion, sensor, rng);
+    pf->map().prepareReads();
+    const auto& cells = pf->map().cells();
+    x0 = cells.minX();
+    y0 = cells.minY();
+    w = cells.maxX() - x0;
+    h = cells.maxY() - y0;
+    for (const Particle& p : pf->particles()) {
+      std::vector<CellIndex> pat;
+      for (int s = 0; s < 16; ++s) {
+        const double a = p.pose.theta_rad + s * (M_PI / 8), ca = std::cos(a), sa = std::sin(a);
+        for (int k = -5; k <= 5; ++k) {
+          const double r = 1.5 + k * kGrid.resolution();
+          pat.push_back(kGrid.cellOf(p.pose.x_m + r * ca, p.pose.y_m + r * sa));
+        }
+      }
+      pattern.push_back(std::move(pat));
+      std::vector<uint8_t> grid(static_cast<std::size_t>(w) * h, 0);
+      cells.forEachCell([&](CellIndex c, const auto&) {
+        const BinaryCell* v = pf->map().read(p.node, c);
+        if (v) grid[static_cast<std::size_t>(c.y - y0) * w + (c.x - x0)] = v->occupied() ? 2 : 1;
+      });
+      plain.push_back(std::move(grid));
+    }
+  }
+  static ReadFixture& get() {
+    static ReadFixture f;
+    return f;
+  }
+};
+
+void BM_ReadDpMap(benchmark::State& state) {
+  ReadFixture& f = ReadFixture::get();
+  const auto& map = f.pf->map();
+  std::size_t reads = 0;
+  for (auto _ : state) {
+    int occupied = 0;
+    for (std::size_t i = 0; i < f.pattern.size(); ++i) {
+      const NodeId n = f.pf->particles()[i].node;
+      for (const CellIndex c : f.pattern[i]) {
+        const BinaryCell* v = map.read(n, c);
+        occupied += v && v->occupied();
+      }
+      reads += f.pattern[i].size();
+    }
+    benchmark::DoNotOptimize(occupied);
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(reads));
+  state.counters["ns_per_read"] = benchmark::Counter(
+      static_cast<double>(reads), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["bytes_per_particle"] =
+      static_cast<double>(map.memoryBytes()) / static_cast<double>(f.pattern.size());
+}
+
+void BM_ReadPlainArray(benchmark::State& state) {
+  ReadFixture& f = ReadFixture::get();
+  std::size_t reads = 0;
+  for (auto _ : state) {
+    int occupied = 0;
+    for (std::size_t i = 0; i < f.pattern.size(); ++i) {
+      const uint8_t* g = f.plain[i].data();
+      for (const CellIndex c : f.pattern[i]) {
+        const int32_t x = c.x - f.x0, y = c.y - f.y0;
+        if (x >= 0 && y >= 0 && x < f.w && y < f.h)
+          occupied += g[static_cast<std::size_t>(y) * f.w + x] == 2;
+      }
+      reads += f.pattern[i].size();
+    }
+    benchmark::DoNotOptimize(occupied);
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(reads));
+  state.counters["ns_per_read"] = benchmark::Counter(
+      static_cast<double>(reads), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["bytes_per_particle"] = static_cast<double>(f.w) * f.h;
+}
+
 }  // namespace
 
 BENCHMARK(BM_SonarStep)->RangeMultiplier(10)->Range(100, 100000)->Unit(benchmark::kMillisecond);
@@ -141,5 +239,8 @@ BENCHMARK(BM_SonarStepAfter)
     ->Args({1000, 100000})
     ->Iterations(200)
     ->Unit(benchmark::kMillisecond);
+
+BENCHMARK(BM_ReadDpMap)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ReadPlainArray)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();
