@@ -12,6 +12,16 @@ struct BinaryCell {
   State state = kFree;
   bool occupied() const { return state == kOccupied; }
   friend bool operator==(BinaryCell a, BinaryCell b) { return a.state == b.state; }
+
+  /// Deltas (see SensorModel::insertsDeltas): a delta that marks the cell occupied makes it
+  /// occupied; otherwise the node's entry keeps the inherited value (free if unknown), exactly
+  /// what a direct write that only sets `state = kOccupied` gives.
+  static BinaryCell applyDelta(const BinaryCell* inherited, BinaryCell delta) {
+    return delta.occupied() ? delta : (inherited ? *inherited : BinaryCell{});
+  }
+  static void addDelta(BinaryCell& value, BinaryCell delta) {
+    if (delta.occupied()) value = delta;
+  }
 };
 
 /// DP-SLAM 2.0's laser-penetration cell (Eliazar & Parr 2004): d = total length of beams traced
@@ -22,6 +32,18 @@ struct PenetrationCell {
   float h = 0;
   friend bool operator==(PenetrationCell a, PenetrationCell b) {
     return a.d_m == b.d_m && a.h == b.h;
+  }
+
+  /// Deltas (see SensorModel::insertsDeltas) add up: the same sums, in the same order, as
+  /// direct `d_m += ...; h += ...` writes.
+  static PenetrationCell applyDelta(const PenetrationCell* inherited, PenetrationCell delta) {
+    PenetrationCell v = inherited ? *inherited : PenetrationCell{};
+    addDelta(v, delta);
+    return v;
+  }
+  static void addDelta(PenetrationCell& value, PenetrationCell delta) {
+    value.d_m += delta.d_m;
+    value.h += delta.h;
   }
 };
 

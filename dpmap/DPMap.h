@@ -20,6 +20,7 @@
 #include "dpmap/ObservationMap.h"
 
 #include <algorithm>
+#include <climits>
 #include <cstddef>
 #include <cstdint>
 #include <utility>
@@ -96,6 +97,50 @@ class DPMap final : private PruneListener {
     tree_.node(node).cells.push_back(c);
     ++entry_count_;
     return s.entries.back().value;
+  }
+
+  /// Applies recorded insert deltas: ops[i] are the deltas of node nodes[i] (a fresh node that
+  /// has not written yet). The result is that of nodes[0], nodes[1], ... each writing its ops
+  /// in order through write() and Cell::addDelta; the work is done tile by tile, so each cell's
+  /// entries are visited once for all nodes while they are in cache.
+  void applyDeltas(const std::vector<NodeId>& nodes,
+                   const std::vector<std::vector<DeltaOp<Cell>>>& ops) {
+    if (nodes.size() != ops.size()) throw InvalidArgument("DPMap::applyDeltas: sizes differ");
+    ++write_epoch_;
+    writer_ = kNoNode;
+    int64_t tx0 = INT64_MAX, ty0 = INT64_MAX, tx1 = INT64_MIN, ty1 = INT64_MIN;
+    std::size_t n_ops = 0;
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      if (!tree_.valid(nodes[i]) || !tree_.node(nodes[i]).cells.empty())
+        throw InvalidArgument("DPMap::applyDeltas: nodes must be fresh, valid nodes");
+      for (const auto& op : ops[i]) {
+        tx0 = std::min<int64_t>(tx0, op.cell.x >> Grid::kTileBits);
+        tx1 = std::max<int64_t>(tx1, op.cell.x >> Grid::kTileBits);
+        ty0 = std::min<int64_t>(ty0, op.cell.y >> Grid::kTileBits);
+        ty1 = std::max<int64_t>(ty1, op.cell.y >> Grid::kTileBits);
+      }
+      n_ops += ops[i].size();
+    }
+    if (n_ops == 0) return;
+    const int64_t w = tx1 - tx0 + 1, h = ty1 - ty0 + 1;
+    if (w * h > (int64_t{1} << 22)) {  // scattered beyond any scan: node by node
+      for (std::size_t i = 0; i < nodes.size(); ++i)
+        for (const auto& op : ops[i]) applyOne(nodes[i], op);
+      return;
+    }
+    // Stable counting sort of the ops by tile, keeping node order within a tile.
+    const auto bucket = [&](CellIndex c) {
+      return static_cast<std::size_t>(((c.y >> Grid::kTileBits) - ty0) * w +
+                                      ((c.x >> Grid::kTileBits) - tx0));
+    };
+    bucket_start_.assign(static_cast<std::size_t>(w * h) + 1, 0);
+    for (const auto& v : ops)
+      for (const auto& op : v) ++bucket_start_[bucket(op.cell) + 1];
+    for (std::size_t b = 1; b < bucket_start_.size(); ++b) bucket_start_[b] += bucket_start_[b - 1];
+    order_.resize(n_ops);
+    for (std::size_t i = 0; i < ops.size(); ++i)
+      for (const auto& op : ops[i]) order_[bucket_start_[bucket(op.cell)]++] = &op;
+    for (const DeltaOp<Cell>* op : order_) applyOne(nodes[op->particle], *op);
   }
 
   /// Rebuilds the ancestry index if the tree's structure changed. Call before parallel reads.
@@ -182,6 +227,23 @@ class DPMap final : private PruneListener {
       }
     }
     return best ? &best->value : nullptr;
+  }
+
+  void applyOne(NodeId node, const DeltaOp<Cell>& op) {
+    Slot& s = grid_.at(op.cell);
+    // Ops of one node arrive together per tile: its entry, if any, is the cell's last one.
+    if (s.entries.size() > s.sorted && s.entries.back().node == node) {
+      Cell::addDelta(s.entries.back().value, op.delta);
+      return;
+    }
+    const NodeId parent = tree_.node(node).parent;
+    const Cell* inherited = parent == kNoNode ? nullptr : read(parent, op.cell);
+    const Cell init = Cell::applyDelta(inherited, op.delta);
+    s.entries.push_back({node, Grid::kNoUp, init});
+    if (indexFresh() && isIndexed(node)) tail_has_indexed_ = true;
+    markDirty(s, 0);
+    tree_.node(node).cells.push_back(op.cell);
+    ++entry_count_;
   }
 
   static const Entry* findInTail(const Slot& s, NodeId node) {
@@ -367,6 +429,8 @@ class DPMap final : private PruneListener {
   mutable std::vector<std::pair<NodeId, std::size_t>> dfs_;
   mutable std::vector<uint32_t> open_;
   mutable std::vector<Entry> merge_buf_;
+  std::vector<std::size_t> bucket_start_;  // applyDeltas scratch
+  std::vector<const DeltaOp<Cell>*> order_;
   // Pruning scratch, by node id: deleted or merged away in prune number `prune_stamp_` (with
   // the survivor in alias_, kNoNode if deleted); seen_ / seen_at_ find repeats in one cell.
   std::vector<uint32_t> gone_, seen_, seen_at_;

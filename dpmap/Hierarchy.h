@@ -89,6 +89,9 @@ class HighLevelFilter {
       cdf_[j] = acc;
     }
     const auto scored = [&](std::size_t k) { return scans[k] && (k + 1) % scan_stride == 0; };
+    bool deltas = true;
+    for (std::size_t k = 0; k < L; ++k)
+      if (scored(k)) deltas = deltas && scans[k]->insertsDeltas();
     return pf_.generation(
         [&](const Pose2& from, Rng& r, uint64_t& tag) {
           const double u = r.uniform() * acc;
@@ -110,7 +113,7 @@ class HighLevelFilter {
           for (std::size_t k = 0; k < L; ++k)
             if (scored(k)) scans[k]->insert(from.compose(path.poses[k]), update);
         },
-        rng);
+        deltas, rng);
   }
 
   const ParticleFilter<Cell>& filter() const { return pf_; }

@@ -3,6 +3,9 @@
 
 #include "dpmap/Types.h"
 
+#include <cstdint>
+#include <vector>
+
 namespace dpmap {
 
 /// Samples the filter's proposal (thesis §4.3 step 1): the pose after one odometry step.
@@ -45,6 +48,37 @@ class SensorModel {
   virtual double logLikelihood(const Pose2& pose, const MapView<Cell>& map) const = 0;
   /// Writes the observation taken at `pose` into the node's own entries.
   virtual void insert(const Pose2& pose, MapUpdate<Cell>& map) const = 0;
+  /// True if insert() only combines deltas into the cells it is given (Cell::applyDelta:
+  /// penetration cells add to d and h, binary cells are marked occupied), never reads them and
+  /// never asks `was_unknown`. The filter then records every particle's insert in parallel and
+  /// applies all of them in one pass ordered by map tile, with the same result.
+  virtual bool insertsDeltas() const { return false; }
+};
+
+/// One recorded insert delta of particle `particle` (see SensorModel::insertsDeltas).
+template <class Cell>
+struct DeltaOp {
+  CellIndex cell;
+  uint32_t particle;
+  Cell delta;
+};
+
+/// A MapUpdate that records deltas instead of writing: `cell(c)` returns a fresh zero delta.
+template <class Cell>
+class DeltaRecorder final : public MapUpdate<Cell> {
+ public:
+  DeltaRecorder(std::vector<DeltaOp<Cell>>& out, uint32_t particle)
+      : out_(out), particle_(particle) {}
+  Cell& cell(CellIndex c, bool* was_unknown = nullptr) override {
+    if (was_unknown)
+      throw InvalidArgument("a sensor model that inserts deltas cannot ask was_unknown");
+    out_.push_back({c, particle_, Cell{}});
+    return out_.back().delta;
+  }
+
+ private:
+  std::vector<DeltaOp<Cell>>& out_;
+  uint32_t particle_;
 };
 
 }  // namespace dpmap

@@ -84,7 +84,7 @@ class ParticleFilter {
         [&](const Pose2&, const Pose2& pose, uint64_t, MapUpdate<Cell>& update) {
           sensor.insert(pose, update);
         },
-        rng);
+        sensor.insertsDeltas(), rng);
   }
 
   /// The generation itself, for any proposal and observation (hierarchical SLAM's high level
@@ -92,9 +92,11 @@ class ParticleFilter {
   ///   sample(from, rng, tag) -> new pose, may set `tag` (kept in the node's PathPoint);
   ///   score(from, pose, tag, map) -> log-likelihood (called in parallel: thread-safe);
   ///   insert(from, pose, tag, update) writes the observation into the new node's map;
-  /// `from` is the pose of the particle the proposal was drawn from.
+  /// `from` is the pose of the particle the proposal was drawn from. With `insert_deltas`,
+  /// insert is called in parallel with update = a DeltaRecorder (SensorModel::insertsDeltas).
   template <class Sample, class Score, class Insert>
-  StepStats generation(Sample&& sample, Score&& score, Insert&& insert, Rng& rng) {
+  StepStats generation(Sample&& sample, Score&& score, Insert&& insert, bool insert_deltas,
+                       Rng& rng) {
     StepStats st;
     ++generation_;
     rng();  // new per-particle streams for this generation
@@ -147,6 +149,7 @@ class ParticleFilter {
     st.resample_s = seconds(t2, t3);
 
     // 5. Update the map: each new particle is a child of its ancestor's node and writes z_t.
+    //    Sensor models that insert deltas are recorded in parallel and applied tile by tile.
     old_leaves_.resize(P);
     for (std::size_t i = 0; i < P; ++i) old_leaves_[i] = particles_[i].node;
     next_.resize(P);
@@ -157,10 +160,28 @@ class ParticleFilter {
       const double lw = st.resampled ? uniform : std::log(w_[j]);
       const NodeId node =
           map_.tree().addChild(particles_[j / K].node, proposals_[j], lw, generation_, tags_[j]);
-      NodeMapUpdate<Cell> update(map_, node);
-      insert(particles_[j / K].pose, proposals_[j], tags_[j], update);
       next_[i] = {proposals_[j], lw, node};
       if (w_[j] > w_[ancestors_[best_]]) best_ = i;  // the best surviving proposal
+    }
+    if (insert_deltas) {
+      ops_.resize(P);
+      new_nodes_.resize(P);
+      pool_.parallelFor(P, [&](std::size_t b, std::size_t e) {
+        for (std::size_t i = b; i < e; ++i) {
+          const std::size_t j = ancestors_[i];
+          ops_[i].clear();
+          DeltaRecorder<Cell> rec(ops_[i], static_cast<uint32_t>(i));
+          insert(particles_[j / K].pose, proposals_[j], tags_[j], rec);
+        }
+      });
+      for (std::size_t i = 0; i < P; ++i) new_nodes_[i] = next_[i].node;
+      map_.applyDeltas(new_nodes_, ops_);
+    } else {
+      for (std::size_t i = 0; i < P; ++i) {
+        const std::size_t j = ancestors_[i];
+        NodeMapUpdate<Cell> update(map_, next_[i].node);
+        insert(particles_[j / K].pose, proposals_[j], tags_[j], update);
+      }
     }
     particles_.swap(next_);
     auto t4 = Clock::now();
@@ -202,7 +223,8 @@ class ParticleFilter {
   std::vector<uint64_t> tags_;
   std::vector<double> log_w_, w_;
   std::vector<std::size_t> ancestors_;
-  std::vector<NodeId> old_leaves_, leaves_;
+  std::vector<NodeId> old_leaves_, leaves_, new_nodes_;
+  std::vector<std::vector<DeltaOp<Cell>>> ops_;
   std::size_t best_ = 0;
   uint64_t generation_ = 0;
 };

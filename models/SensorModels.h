@@ -64,6 +64,7 @@ class ThesisBinarySonarModel final : public dpmap::SensorModel<dpmap::BinaryCell
   /// Marks the endpoint cell of every returned reading occupied (eq. 15 geometry: the sensor
   /// pose carries the body radius offset).
   void insert(const dpmap::Pose2& pose, dpmap::MapUpdate<dpmap::BinaryCell>& map) const override;
+  bool insertsDeltas() const override { return true; }  // only marks cells occupied
   /// E of eq. 16 for a pose (m^2).
   double squaredError(const dpmap::Pose2& pose, const dpmap::MapView<dpmap::BinaryCell>& map) const;
 
@@ -99,6 +100,7 @@ class PenetrationModel final : public dpmap::SensorModel<dpmap::PenetrationCell>
                        const dpmap::MapView<dpmap::PenetrationCell>& map) const override;
   void insert(const dpmap::Pose2& pose,
               dpmap::MapUpdate<dpmap::PenetrationCell>& map) const override;
+  bool insertsDeltas() const override { return true; }  // only adds to d and h
 
  private:
   double beamLikelihood(double wx, double wy, double wc, double ws, double range,

@@ -126,6 +126,68 @@ TEST(ParticleFilter, SeveralProposalsPerParticle) {
   EXPECT_NEAR(mean, 6.0, 0.05);
 }
 
+// A penetration-like sensor that writes rays of cells around the pose, several of them through
+// the same cells, with float additions that would differ if reordered; the likelihood reads
+// the same cells. With `deltas` it asks the filter for the recorded-delta write path.
+class RaySensor : public SensorModel<PenetrationCell> {
+ public:
+  RaySensor(bool deltas, int step) : deltas_(deltas), step_(step) {}
+  static CellIndex at(const Pose2& p, int ray, int k) {
+    const double a = p.theta_rad + ray * 0.7;
+    return {static_cast<int32_t>(std::floor((p.x_m + 0.05 * k * std::cos(a)) / 0.1)),
+            static_cast<int32_t>(std::floor((p.y_m + 0.05 * k * std::sin(a)) / 0.1))};
+  }
+  double logLikelihood(const Pose2& pose, const MapView<PenetrationCell>& map) const override {
+    double ll = 0;
+    for (int ray = 0; ray < 9; ++ray)
+      for (int k = 0; k < 30; ++k)
+        if (const PenetrationCell* c = map.read(at(pose, ray, k))) ll -= 0.01 * c->h / (1 + c->d_m);
+    return ll;
+  }
+  void insert(const Pose2& pose, MapUpdate<PenetrationCell>& map) const override {
+    for (int ray = 0; ray < 9; ++ray)
+      for (int k = 0; k < 30; ++k) {
+        PenetrationCell& c = map.cell(at(pose, ray, k));
+        c.d_m += 0.05f + 1e-4f * static_cast<float>(k + ray + step_);
+        if (k == 29 || (k + step_) % 7 == 0) c.h += 0.5f;
+      }
+  }
+  bool insertsDeltas() const override { return deltas_; }
+
+ private:
+  bool deltas_;
+  int step_;
+};
+
+TEST(ParticleFilter, RecordedDeltasWriteExactlyWhatDirectWritesDo) {
+  FilterOptions opt;
+  opt.particles = 40;
+  opt.threads = 2;
+  ParticleFilter<PenetrationCell> direct(opt, {0, 0, 0}), deltas(opt, {0, 0, 0});
+  NoisyOdometry motion(0.3);
+  Rng ra(9), rb(9);
+  for (int t = 0; t < 40; ++t) {
+    direct.processStep({0.1, 0, 0.05}, motion, RaySensor(false, t), ra);
+    deltas.processStep({0.1, 0, 0.05}, motion, RaySensor(true, t), rb);
+    ASSERT_TRUE(samePoses(direct.particles(), deltas.particles())) << "step " << t;
+    ASSERT_EQ(direct.map().entryCount(), deltas.map().entryCount()) << "step " << t;
+  }
+  std::size_t compared = 0;
+  direct.map().cells().forEachCell([&](CellIndex c, const auto&) {
+    for (std::size_t i = 0; i < opt.particles; ++i) {
+      const PenetrationCell* a = direct.map().read(direct.particles()[i].node, c);
+      const PenetrationCell* b = deltas.map().read(deltas.particles()[i].node, c);
+      ASSERT_EQ(a == nullptr, b == nullptr);
+      if (a) {
+        ASSERT_EQ(a->d_m, b->d_m);  // bit-identical, not just close
+        ASSERT_EQ(a->h, b->h);
+        ++compared;
+      }
+    }
+  });
+  EXPECT_GT(compared, 1000u);
+}
+
 TEST(ParticleFilter, RejectsBadArguments) {
   FilterOptions opt;
   opt.particles = 0;
