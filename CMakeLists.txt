@@ -28,7 +28,7 @@ find_package(mrpt-slam REQUIRED)
 find_package(mrpt-config REQUIRED)
 find_package(mrpt-io REQUIRED)
 find_package(mrpt-poses REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs plot)
 find_package(octomap REQUIRED)
 
 add_subdirectory(dpmap)

@@ -65,6 +65,19 @@ class Json {
   /// newline; `indent` == 0: compact, one line, no final newline.
   std::string dump(int indent = 2) const;
 
+  /// Parses JSON text (RFC 8259; numbers become Int/UInt when integral and in range, else
+  /// Double). Throws UserError "ORIGIN: offset N: what" on malformed input or trailing data.
+  static Json parse(const std::string& text, const std::string& origin);
+
+  /// Scalar accessors. Numbers of any type convert to double; a null reads as NaN. Throw
+  /// std::logic_error on a value of another type.
+  double asDouble() const;
+  bool asBool() const;
+  const std::string& asString() const;
+  /// Array item / object value i, and object key i (insertion order).
+  const Json& at(std::size_t i) const { return items_.at(i); }
+  const std::string& keyAt(std::size_t i) const { return keys_.at(i); }
+
   /// `s` as a quoted, escaped JSON string literal.
   static std::string quote(const std::string& s);
   /// The shortest decimal text that reads back to `v`; "null" if `v` is not finite.

@@ -17,14 +17,33 @@ std::string relativeTo(const std::string& config_path, const std::string& p) {
 }
 }  // namespace
 
-RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
-  RunSettings s;
+void loadInputSettings(Config& cfg, const std::string& config_path, RunSettings& s) {
   s.log_path = relativeTo(config_path, cfg.requireString("input", "log"));
   s.format = cfg.getChoice("input", "format", "auto", {"auto", "rawlog", "carmen", "dpslam"});
   s.max_steps = static_cast<std::size_t>(cfg.getInt("input", "max_steps", 0, 0, 1L << 40));
   s.sensor = cfg.getChoice("input", "sensor", "auto", {"auto", "sonar", "laser"});
   s.laser_max_range_m = cfg.getDouble("input", "laser_max_range_m", 0, 0, 1e4);
   s.sonar_max_range_m = cfg.getDouble("input", "sonar_max_range_m", 0, 0, 1e4);
+}
+
+void loadInitialPose(Config& cfg, const std::string& section, RunSettings& s) {
+  // The map frame: the first odometry reading, the origin, or a given pose (e.g. the start
+  // pose of a simulation, so the trajectory is in the ground truth's frame).
+  const std::string ip = cfg.getString(section, "initial_pose", "odometry");
+  s.initial_pose_from_odometry = ip == "odometry";
+  s.initial_pose = {};
+  if (!s.initial_pose_from_odometry && ip != "zero") {
+    const auto v = cfg.getDoubleList(section, "initial_pose", {});
+    if (v.size() != 3)
+      throw UserError(cfg.where(section, "initial_pose") +
+                      ": expected odometry, zero, or three numbers 'x_m y_m theta_rad'");
+    s.initial_pose = {v[0], v[1], v[2]};
+  }
+}
+
+RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
+  RunSettings s;
+  loadInputSettings(cfg, config_path, s);
 
   s.filter.particles =
       static_cast<std::size_t>(cfg.getInt("filter", "particles", 100, 1, 10000000));
@@ -36,19 +55,7 @@ RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
   s.filter.resample_ess_fraction = cfg.getDouble("filter", "resample_ess_fraction", 0.5, 0, 1);
   s.filter.threads = static_cast<std::size_t>(cfg.getInt("filter", "threads", 0, 0, 1024));
   s.seed = static_cast<uint64_t>(cfg.getInt("filter", "seed", 1, 0, (1L << 62)));
-  {
-    // The map frame: the first odometry reading, the origin, or a given pose (e.g. the start
-    // pose of a simulation, so the trajectory is in the ground truth's frame).
-    const std::string ip = cfg.getString("filter", "initial_pose", "odometry");
-    s.initial_pose_from_odometry = ip == "odometry";
-    if (!s.initial_pose_from_odometry && ip != "zero") {
-      const auto v = cfg.getDoubleList("filter", "initial_pose", {});
-      if (v.size() != 3)
-        throw UserError(cfg.where("filter", "initial_pose") +
-                        ": expected odometry, zero, or three numbers 'x_m y_m theta_rad'");
-      s.initial_pose = {v[0], v[1], v[2]};
-    }
-  }
+  loadInitialPose(cfg, "filter", s);
 
   s.sensor_model =
       cfg.getChoice("sensor", "model", "penetration", {"thesis-binary", "penetration"});

@@ -43,6 +43,11 @@ struct RunSettings {
   std::string progress = "auto";  ///< auto | bar | lines | off
 };
 
+/// Reads only [input] into `s` (relative log paths are relative to the config's folder).
+void loadInputSettings(Config& cfg, const std::string& config_path, RunSettings& s);
+/// Reads `initial_pose` of `section` (odometry | zero | "x y theta") into `s`.
+void loadInitialPose(Config& cfg, const std::string& section, RunSettings& s);
+
 /// Reads [input], [filter], [sensor] and [output] (not [motion]); errors name the key.
 RunSettings loadRunSettings(Config& cfg, const std::string& config_path);
 

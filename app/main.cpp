@@ -22,6 +22,7 @@ const CommandEntry kCommands[] = {
     {"simulate", dpslam::simulateCommand,
      "drive the simulated robot through a world and write a rawlog with ground truth"},
     {"eval", dpslam::evalCommand, "score a trajectory or a map against ground truth"},
+    {"rbpf", dpslam::rbpfCommand, "run MRPT's stock RBPF-SLAM on a log (the baseline of compare)"},
 };
 
 void printHelp() {

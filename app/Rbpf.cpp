@@ -1,0 +1,250 @@
+#include "app/Rbpf.h"
+
+#include "app/FileUtil.h"
+
+#include <mrpt/config/CConfigFileMemory.h>
+#include <mrpt/maps/COccupancyGridMap2D.h>
+#include <mrpt/obs/CActionCollection.h>
+#include <mrpt/obs/CObservation2DRangeScan.h>
+#include <mrpt/obs/CObservationRange.h>
+#include <mrpt/poses/CPose2D.h>
+#include <mrpt/poses/CPose3D.h>
+#include <mrpt/system/datetime.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+namespace dpslam {
+
+std::vector<std::string> mrptSections(const Config& cfg, const std::string& section) {
+  std::vector<std::string> out;
+  for (const auto& s : cfg.sections())
+    if (s == section || s.rfind(section + "_", 0) == 0) out.push_back(s);
+  return out;
+}
+
+std::string sectionsText(const Config& cfg, const std::vector<std::string>& sections) {
+  std::ostringstream os;
+  for (const auto& s : sections) os << "[" << s << "]\n" << cfg.sectionText(s) << "\n";
+  return os.str();
+}
+
+std::string mrptErrorMessage(const std::exception& e) {
+  // MRPT's exceptions are "==== MRPT exception ====\nMessage: <what>\nLocation: ...\n<trace>".
+  const std::string w = e.what();
+  const auto m = w.find("Message:");
+  std::string msg = m == std::string::npos ? w : w.substr(m + 8);
+  const auto nl = msg.find('\n');
+  if (nl != std::string::npos) msg = msg.substr(0, nl);
+  const auto b = msg.find_first_not_of(' ');
+  return b == std::string::npos ? std::string("unknown MRPT error") : msg.substr(b);
+}
+
+mrpt::slam::CMetricMapBuilderRBPF::TConstructionOptions loadMrptRbpfOptions(
+    const std::string& ini_text, const std::string& section, const std::string& origin) {
+  mrpt::config::CConfigFileMemory ini(ini_text);
+  if (!ini.sectionExists(section))
+    throw UserError(origin + ": no [" + section + "] section (MRPT rbpf-slam configuration)");
+  mrpt::slam::CMetricMapBuilderRBPF::TConstructionOptions o;
+  try {
+    o.loadFromConfigFile(ini, section);
+  } catch (const std::exception& e) {
+    throw UserError(origin + " [" + section +
+                    "]: MRPT rejects the RBPF configuration: " + mrptErrorMessage(e));
+  }
+  if (o.PF_options.sampleSize < 1)
+    throw UserError(origin + " [" + section + "] sampleSize: must be >= 1");
+  return o;
+}
+
+std::size_t mrptParticleCount(const mrpt::slam::CMetricMapBuilderRBPF::TConstructionOptions& o) {
+  return o.PF_options.sampleSize;
+}
+
+double mrptGridResolution(const mrpt::slam::CMetricMapBuilderRBPF::TConstructionOptions& o) {
+  for (const auto& m : o.mapsInitializers) {
+    const auto* g = dynamic_cast<const mrpt::maps::COccupancyGridMap2D::TMapDefinition*>(m.get());
+    if (g) return g->resolution;
+  }
+  return 0;
+}
+
+namespace {
+
+mrpt::obs::CActionRobotMovement2D::TMotionModelOptions loadMotion(Config& cfg, const std::string& s,
+                                                                  std::string& model) {
+  using Opt = mrpt::obs::CActionRobotMovement2D::TMotionModelOptions;
+  Opt o;
+  if (!cfg.hasSection(s))
+    throw UserError(cfg.origin() + ": [rbpf] motion_section names [" + s +
+                    "], which the file does not have");
+  model = cfg.getString(s, "model", "mrpt_gaussian");
+  if (model != "mrpt_gaussian" && model != "thrun")
+    throw UserError(cfg.where(s, "model") + ": '" + model +
+                    "': MRPT's RBPF takes the odometry models mrpt_gaussian or thrun (point "
+                    "[rbpf] motion_section to a section with one of them)");
+  if (model == "mrpt_gaussian") {
+    o.modelSelection = mrpt::obs::CActionRobotMovement2D::mmGaussian;
+    auto& g = o.gaussianModel;
+    g.a1 = cfg.getDouble(s, "a1", g.a1, 0, 10);
+    g.a2 = cfg.getDouble(s, "a2", g.a2, 0, 10);
+    g.a3 = cfg.getDouble(s, "a3", g.a3, 0, 10);
+    g.a4 = cfg.getDouble(s, "a4", g.a4, 0, 10);
+    g.minStdXY = cfg.getDouble(s, "min_std_xy_m", g.minStdXY, 0, 10);
+    g.minStdPHI = cfg.getDouble(s, "min_std_phi_rad", g.minStdPHI, 0, 10);
+  } else {
+    o.modelSelection = mrpt::obs::CActionRobotMovement2D::mmThrun;
+    auto& t = o.thrunModel;
+    t.alfa1_rot_rot = static_cast<float>(cfg.getDouble(s, "alfa1_rot_rot", t.alfa1_rot_rot, 0, 10));
+    t.alfa2_rot_trans =
+        static_cast<float>(cfg.getDouble(s, "alfa2_rot_trans", t.alfa2_rot_trans, 0, 10));
+    t.alfa3_trans_trans =
+        static_cast<float>(cfg.getDouble(s, "alfa3_trans_trans", t.alfa3_trans_trans, 0, 10));
+    t.alfa4_trans_rot =
+        static_cast<float>(cfg.getDouble(s, "alfa4_trans_rot", t.alfa4_trans_rot, 0, 10));
+    t.additional_std_XY =
+        static_cast<float>(cfg.getDouble(s, "additional_std_xy_m", t.additional_std_XY, 0, 10));
+    t.additional_std_phi =
+        static_cast<float>(cfg.getDouble(s, "additional_std_phi_rad", t.additional_std_phi, 0, 10));
+  }
+  return o;
+}
+
+}  // namespace
+
+RbpfSettings loadRbpfSettings(Config& cfg, const std::string& config_path) {
+  RbpfSettings s;
+  loadInputSettings(cfg, config_path, s.run);
+  loadInitialPose(cfg, "rbpf", s.run);
+  s.seed = static_cast<uint64_t>(cfg.getInt("rbpf", "seed", 1, 0, 4294967295L));
+  s.split_sonar = cfg.getBool("rbpf", "split_sonar", true);
+  s.mrpt_section = cfg.getString("rbpf", "mrpt_section", "MappingApplication");
+  if (s.mrpt_section.empty()) throw UserError(cfg.where("rbpf", "mrpt_section") + ": empty");
+  s.mrpt_config_path = cfg.getString("rbpf", "mrpt_config", "");
+  s.motion_section = cfg.getString("rbpf", "motion_section", "motion");
+  s.motion = loadMotion(cfg, s.motion_section, s.motion_model);
+  s.run.out_dir = cfg.getString(
+      "rbpf", "dir", "out/" + std::filesystem::path(config_path).stem().string() + "-rbpf");
+  s.run.progress = cfg.getChoice("rbpf", "progress", "auto", {"auto", "bar", "lines", "off"});
+
+  if (!s.mrpt_config_path.empty()) {
+    const std::filesystem::path p(s.mrpt_config_path);
+    if (p.is_relative())
+      s.mrpt_config_path =
+          (std::filesystem::path(config_path).parent_path() / p).lexically_normal().string();
+    Config::fromFile(s.mrpt_config_path);  // readable and well-formed (errors name the line)
+    s.mrpt_ini_text = readFileMaybeGz(s.mrpt_config_path);
+    if (!mrptSections(cfg, s.mrpt_section).empty())
+      throw UserError(cfg.where("rbpf", "mrpt_config") + ": the MRPT configuration is in " +
+                      s.mrpt_config_path + ", but this file has a [" + s.mrpt_section +
+                      "] section too: keep one");
+  } else {
+    const auto secs = mrptSections(cfg, s.mrpt_section);
+    for (const auto& sec : secs) cfg.markSectionUsed(sec);
+    s.mrpt_ini_text = sectionsText(cfg, secs);
+  }
+  // Let MRPT check it now, so a bad value stops the run before the log is read.
+  loadMrptRbpfOptions(s.mrpt_ini_text, s.mrpt_section,
+                      s.mrpt_config_path.empty() ? cfg.origin() : s.mrpt_config_path);
+  return s;
+}
+
+mrpt::obs::CSensoryFrame toSensoryFrame(const LogStep& step, const std::string& sensor,
+                                        bool split_sonar) {
+  using namespace mrpt::obs;
+  CSensoryFrame sf;
+  const auto stamp = mrpt::Clock::fromDouble(step.timestamp_s);
+  if (sensor == "laser") {
+    if (!step.has_laser || step.laser.ranges_m.empty()) return sf;
+    const LaserScan& l = step.laser;
+    const std::size_t n = l.ranges_m.size();
+    auto obs = CObservation2DRangeScan::Create();
+    obs->timestamp = stamp;
+    obs->sensorLabel = "LASER";
+    obs->rightToLeft = l.angle_step_rad >= 0;
+    const double step_abs = std::fabs(l.angle_step_rad);
+    obs->aperture = static_cast<float>(step_abs * static_cast<double>(n > 1 ? n - 1 : 0));
+    // MRPT's beams are symmetric about the sensor's x axis: turn the sensor to the scan's middle.
+    const double mid =
+        l.angle_min_rad + 0.5 * l.angle_step_rad * static_cast<double>(n > 1 ? n - 1 : 0);
+    const dpmap::Pose2 sp = l.sensor_pose.compose({0, 0, mid});
+    obs->sensorPose = mrpt::poses::CPose3D(sp.x_m, sp.y_m, 0, sp.theta_rad, 0, 0);
+    obs->maxRange = static_cast<float>(l.max_range_m);
+    obs->resizeScan(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      // MRPT orders beams right to left; a negative step reverses ours.
+      const std::size_t j = obs->rightToLeft ? i : n - 1 - i;
+      const float r = l.ranges_m[j];
+      const bool valid = l.valid[j] && r > 0 && r < l.max_range_m;
+      obs->setScanRange(i, valid ? r : static_cast<float>(l.max_range_m));
+      obs->setScanRangeValidity(i, valid);
+    }
+    sf.insert(obs);
+    return sf;
+  }
+  if (!step.has_sonar) return sf;
+  const SonarScan& s = step.sonar;
+  CObservationRange::Ptr ring;
+  const auto newObs = [&] {
+    auto o = CObservationRange::Create();
+    o->timestamp = stamp;
+    o->sensorLabel = "SONAR";
+    o->minSensorDistance = static_cast<float>(s.min_range_m);
+    o->maxSensorDistance = static_cast<float>(s.max_range_m);
+    o->sensorConeApperture = static_cast<float>(s.cone_aperture_rad);
+    return o;
+  };
+  for (std::size_t i = 0; i < s.beams.size(); ++i) {
+    const SonarBeam& b = s.beams[i];
+    const bool no_return =
+        b.no_return || !(b.range_m > s.min_range_m) || b.range_m >= s.max_range_m;
+    if (no_return) continue;
+    CObservationRange::TMeasurement m;
+    m.sensorID = static_cast<int32_t>(i);
+    m.sensorPose =
+        mrpt::math::TPose3D(b.sensor_pose.x_m, b.sensor_pose.y_m, 0, b.sensor_pose.theta_rad, 0, 0);
+    m.sensedDistance = static_cast<float>(b.range_m);
+    if (split_sonar) {
+      auto o = newObs();
+      o->sensedData.push_back(m);
+      sf.insert(o);
+    } else {
+      if (!ring) ring = newObs();
+      ring->sensedData.push_back(m);
+    }
+  }
+  if (ring) sf.insert(ring);
+  return sf;
+}
+
+mrpt::obs::CActionCollection toActions(const dpmap::Pose2& u, double timestamp_s,
+                                       const RbpfSettings& s) {
+  mrpt::obs::CActionRobotMovement2D act;
+  act.timestamp = mrpt::Clock::fromDouble(timestamp_s);
+  act.computeFromOdometry(mrpt::poses::CPose2D(u.x_m, u.y_m, u.theta_rad), s.motion);
+  mrpt::obs::CActionCollection acts;
+  acts.insert(act);
+  return acts;
+}
+
+GridExport exportMrptGrid(const mrpt::maps::COccupancyGridMap2D& grid) {
+  GridExport g;
+  g.resolution_m = grid.getResolution();
+  g.origin_x_m = grid.getXMin();
+  g.origin_y_m = grid.getYMin();
+  g.width = static_cast<int>(grid.getSizeX());
+  g.height = static_cast<int>(grid.getSizeY());
+  g.p_occupied.resize(static_cast<std::size_t>(g.width) * static_cast<std::size_t>(g.height));
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x) {
+      const float free = grid.getCell(x, y);
+      g.p_occupied[static_cast<std::size_t>(y) * static_cast<std::size_t>(g.width) +
+                   static_cast<std::size_t>(x)] =
+          std::fabs(free - 0.5f) < 1e-3f ? -1.0f : 1.0f - free;
+    }
+  return g;
+}
+
+}  // namespace dpslam

@@ -1,0 +1,89 @@
+#pragma once
+/// MRPT's stock RBPF-SLAM (mrpt::slam::CMetricMapBuilderRBPF) fed from a dpslam::Log: the
+/// settings of `dpslam rbpf`, the conversion of a log step into MRPT's action and sensory
+/// frame, and the export of MRPT's grid.
+///
+/// The RBPF itself is configured by MRPT's own loader from a standard `rbpf-slam` INI section
+/// (by default [MappingApplication] and its [MappingApplication_*] map sections), so a user's
+/// existing MRPT config can be pasted unchanged: MRPT reads the keys it knows and ignores the
+/// rest, exactly as the rbpf-slam application does.
+
+#include "app/Config.h"
+#include "app/Log.h"
+#include "app/MapWriters.h"
+#include "app/RunSupport.h"
+
+#include <mrpt/obs/CActionRobotMovement2D.h>
+#include <mrpt/obs/CSensoryFrame.h>
+#include <mrpt/slam/CMetricMapBuilderRBPF.h>
+
+#include <string>
+#include <vector>
+
+namespace mrpt::maps {
+class COccupancyGridMap2D;
+}
+
+namespace dpslam {
+
+struct RbpfSettings {
+  /// [input] (log, format, sensor, max_steps, ranges), initial pose, out_dir and progress.
+  RunSettings run;
+  uint64_t seed = 1;  ///< seeds MRPT's global random generator
+  /// The MRPT rbpf-slam configuration: a file (empty: the config file itself) and its section.
+  std::string mrpt_config_path;
+  std::string mrpt_section = "MappingApplication";
+  /// The INI text handed to MRPT's loader (the whole MRPT file, or this config's MRPT sections).
+  std::string mrpt_ini_text;
+  /// The odometry model MRPT's actions carry (CActionRobotMovement2D::computeFromOdometry).
+  std::string motion_section = "motion";
+  std::string motion_model = "mrpt_gaussian";  ///< mrpt_gaussian | thrun
+  mrpt::obs::CActionRobotMovement2D::TMotionModelOptions motion;
+  /// One CObservationRange per sonar (the fair baseline, design notes §3); false hands MRPT the
+  /// whole ring as one observation, which its grid inserts along the first sonar only.
+  bool split_sonar = true;
+};
+
+/// The sections of `cfg` that belong to the MRPT rbpf-slam config named `section`: the section
+/// itself and every "section_*" (MRPT's map initialisers read "<section>_occupancyGrid_00_...").
+std::vector<std::string> mrptSections(const Config& cfg, const std::string& section);
+
+/// INI text of the given sections of `cfg`, as MRPT's loader reads it.
+std::string sectionsText(const Config& cfg, const std::vector<std::string>& sections);
+
+/// Reads [input], [rbpf] and the motion section it names, marks the MRPT sections as used
+/// (they go to MRPT's loader) and checks that MRPT accepts them. Throws UserError naming the
+/// file and key.
+RbpfSettings loadRbpfSettings(Config& cfg, const std::string& config_path);
+
+/// The one-line message of an MRPT exception (its "Message:" line, without the trace).
+std::string mrptErrorMessage(const std::exception& e);
+
+/// MRPT's RBPF options from `ini_text` [section], through MRPT's own loader. Throws UserError
+/// if the section is missing or MRPT rejects it.
+mrpt::slam::CMetricMapBuilderRBPF::TConstructionOptions loadMrptRbpfOptions(
+    const std::string& ini_text, const std::string& section, const std::string& origin);
+
+/// The number of particles and grid resolution MRPT will use with these options (0 if the
+/// config has no occupancy grid).
+std::size_t mrptParticleCount(const mrpt::slam::CMetricMapBuilderRBPF::TConstructionOptions& o);
+double mrptGridResolution(const mrpt::slam::CMetricMapBuilderRBPF::TConstructionOptions& o);
+
+/// MRPT's observations of one log step, stamped `step.timestamp_s`:
+///  - laser: one CObservation2DRangeScan (symmetric about the sensor axis; the sensor yaw
+///    absorbs an asymmetric angle_min), invalid beams marked invalid;
+///  - sonar with split: one CObservationRange per sonar that returned an echo (no-return
+///    readings are left out: MRPT's grid does nothing with a 0 range on insertion, and its
+///    likelihood field would take it for a point at the sensor);
+///  - sonar without split: one CObservationRange holding all echoes.
+mrpt::obs::CSensoryFrame toSensoryFrame(const LogStep& step, const std::string& sensor,
+                                        bool split_sonar);
+
+/// The action of one step: the odometry increment `u` (robot frame) with MRPT's motion model.
+mrpt::obs::CActionCollection toActions(const dpmap::Pose2& u, double timestamp_s,
+                                       const RbpfSettings& s);
+
+/// MRPT's grid as a GridExport (cells hold P(free) in MRPT; 0.5 exactly = never observed).
+GridExport exportMrptGrid(const mrpt::maps::COccupancyGridMap2D& grid);
+
+}  // namespace dpslam

@@ -1,0 +1,308 @@
+// dpslam rbpf CONFIG.ini [--set SECTION.key=value]... [--out DIR]
+//
+// MRPT's stock RBPF-SLAM (CMetricMapBuilderRBPF) on a log read by the same readLog as
+// `dpslam run`, writing the same kinds of output (TUM trajectories with the input's timestamps,
+// map, stats.csv, summary.json). `dpslam compare` runs it in a child process.
+
+#include "app/Commands.h"
+#include "app/Config.h"
+#include "app/FileUtil.h"
+#include "app/Json.h"
+#include "app/LogReader.h"
+#include "app/MapWriters.h"
+#include "app/Rbpf.h"
+#include "app/RunSupport.h"
+#include "app/TrajectoryIO.h"
+
+#include <mrpt/io/CFileGZOutputStream.h>
+#include <mrpt/maps/CMultiMetricMap.h>
+#include <mrpt/maps/COccupancyGridMap2D.h>
+#include <mrpt/maps/CSimpleMap.h>
+#include <mrpt/poses/CPose3DPDF.h>
+#include <mrpt/poses/CPosePDFGaussian.h>
+#include <mrpt/random/RandomGenerators.h>
+#include <mrpt/serialization/CArchive.h>
+#include <mrpt/system/COutputLogger.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <sstream>
+
+namespace dpslam {
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kRbpfHelp =
+    R"(usage: dpslam rbpf CONFIG.ini [--set SECTION.key=value]... [--out DIR]
+
+Runs MRPT's stock RBPF-SLAM (mrpt::slam::CMetricMapBuilderRBPF) on the log named in
+CONFIG.ini, read exactly as 'dpslam run' reads it, and writes in the output folder:
+  trajectory.tum           most likely particle's path at the end; between two filter
+                           updates (MRPT updates only after insertion/localize distances)
+                           its poses are carried forward by the odometry
+  trajectory_filtered.tum  the particles' mean at each step, as it was then
+  map.png, map_path.png    MRPT's map of the most likely particle (and with the path)
+  map.gridmap.gz           that COccupancyGridMap2D, serialized by MRPT
+  stats.csv                per step: time, whether the filter ran, resident memory
+  summary.json             totals, timings, peak memory, particles, resolution
+  config.ini               the effective configuration and the MRPT text used
+
+This is the baseline half of 'dpslam compare'; it is usable on its own.
+
+config sections:
+  [input]    as for 'dpslam run' (log, format, sensor, max_steps, laser/sonar_max_range_m)
+  [rbpf]     mrpt_section    section of the MRPT rbpf-slam config (MappingApplication);
+                             it and its '<section>_*' sections go to MRPT's own loader
+             mrpt_config     a separate MRPT rbpf-slam INI instead (relative to CONFIG.ini)
+             seed            seeds MRPT's random generator (1)
+             initial_pose    odometry | zero | 'x y theta' (odometry)
+             motion_section  section with the odometry model of MRPT's actions (motion):
+                             model = mrpt_gaussian (a1 a2 a3 a4 min_std_xy_m
+                             min_std_phi_rad) or thrun (alfa1_rot_rot alfa2_rot_trans
+                             alfa3_trans_trans alfa4_trans_rot additional_std_xy_m
+                             additional_std_phi_rad); MRPT's defaults where absent
+             split_sonar     one CObservationRange per sonar (true); false hands MRPT the
+                             ring as one observation (inserted along the first sonar only)
+             dir, progress   output folder; auto | bar | lines | off
+options:
+  --set SECTION.key=value  override one config value (repeatable)
+  --out DIR                output folder (overrides [rbpf] dir)
+  --help                   this text
+)";
+
+struct RbpfArgs {
+  std::string config;
+  std::vector<std::string> overrides;
+  std::string out;
+};
+
+RbpfArgs parseArgs(const Args& args) {
+  RbpfArgs r;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--help" || a == "-h") {
+      std::fputs(kRbpfHelp, stdout);
+      std::exit(0);
+    } else if (a == "--set") {
+      if (i + 1 >= args.size()) throw UserError("--set needs SECTION.key=value");
+      r.overrides.push_back(args[++i]);
+    } else if (a.rfind("--set=", 0) == 0) {
+      r.overrides.push_back(a.substr(6));
+    } else if (a == "--out") {
+      if (i + 1 >= args.size()) throw UserError("--out needs a folder");
+      r.out = args[++i];
+    } else if (a.rfind("--", 0) == 0) {
+      throw UserError("unknown option '" + a + "' (see dpslam rbpf --help)");
+    } else if (r.config.empty()) {
+      r.config = a;
+    } else {
+      throw UserError("unexpected argument '" + a + "' (one CONFIG.ini expected)");
+    }
+  }
+  if (r.config.empty()) throw UserError("missing CONFIG.ini (see dpslam rbpf --help)");
+  return r;
+}
+
+dpmap::Pose2 toPose2(const mrpt::math::TPose3D& p) {
+  return {p.x, p.y, p.yaw};
+}
+
+const char* pfAlgorithmName(mrpt::bayes::CParticleFilter::TParticleFilterAlgorithm a) {
+  switch (a) {
+    case mrpt::bayes::CParticleFilter::pfStandardProposal:
+      return "pfStandardProposal";
+    case mrpt::bayes::CParticleFilter::pfAuxiliaryPFStandard:
+      return "pfAuxiliaryPFStandard";
+    case mrpt::bayes::CParticleFilter::pfOptimalProposal:
+      return "pfOptimalProposal";
+    case mrpt::bayes::CParticleFilter::pfAuxiliaryPFOptimal:
+      return "pfAuxiliaryPFOptimal";
+  }
+  return "unknown";
+}
+
+}  // namespace
+
+int rbpfCommand(const Args& args) {
+  const RbpfArgs a = parseArgs(args);
+  Config cfg = Config::fromFile(a.config);
+  for (const auto& o : a.overrides) cfg.applyOverride(o);
+  RbpfSettings s = loadRbpfSettings(cfg, a.config);
+  cfg.requireAllKeysUsed();
+  if (!a.out.empty()) s.run.out_dir = a.out;
+  auto opts = loadMrptRbpfOptions(s.mrpt_ini_text, s.mrpt_section,
+                                  s.mrpt_config_path.empty() ? a.config : s.mrpt_config_path);
+  opts.verbosity_level = mrpt::system::LVL_ERROR;  // MRPT's INFO lines would flood stderr
+
+  LogReadOptions ro;
+  ro.max_steps = s.run.max_steps;
+  ro.laser_max_range_m = s.run.laser_max_range_m;
+  ro.sonar_max_range_m = s.run.sonar_max_range_m;
+  Log log = readLog(s.run.log_path, s.run.format, ro);
+  resolveSensor(s.run, log);
+  ensureDirectory(s.run.out_dir);
+
+  using Clock = std::chrono::steady_clock;
+  const auto t_start = Clock::now();
+  const std::clock_t cpu_start = std::clock();
+  mrpt::random::getRandomGenerator().randomize(static_cast<uint32_t>(s.seed));
+
+  const dpmap::Pose2 start =
+      s.run.initial_pose_from_odometry ? log.steps.front().odometry : s.run.initial_pose;
+  mrpt::slam::CMetricMapBuilderRBPF builder(opts);
+  builder.setVerbosityLevel(mrpt::system::LVL_ERROR);
+  {
+    mrpt::poses::CPosePDFGaussian x0(mrpt::poses::CPose2D(start.x_m, start.y_m, start.theta_rad));
+    builder.initialize(mrpt::maps::CSimpleMap(), &x0);
+  }
+  const auto pathLength = [&] {
+    return builder.mapPDF.m_particles.empty() ? std::size_t{0}
+                                              : builder.mapPDF.m_particles[0].d->robotPath.size();
+  };
+
+  std::ostringstream stats;
+  stats << "step,timestamp_s,step_s,observations,filter_updated,map_inserted,rss_mb\n";
+  std::vector<StampedPose> filtered;
+  std::vector<std::size_t> anchors;  // steps at which the filter ran (its path grew)
+  const std::size_t initial_path = pathLength();
+  std::size_t last_path = initial_path;
+  dpmap::Pose2 pf_pose = start;  // particles' mean after the last filter update
+  std::size_t pf_step = 0;       // the step of that update (its odometry anchors pf_pose)
+  std::size_t observations = 0, inserted = 0;
+  Progress progress(log.steps.size(), s.run.progress);
+  for (std::size_t t = 0; t < log.steps.size(); ++t) {
+    const LogStep& step = log.steps[t];
+    const dpmap::Pose2 u = t ? log.steps[t - 1].odometry.between(step.odometry) : dpmap::Pose2{};
+    mrpt::obs::CActionCollection acts = toActions(u, step.timestamp_s, s);
+    mrpt::obs::CSensoryFrame sf = toSensoryFrame(step, s.run.sensor, s.split_sonar);
+    observations += sf.size();
+    const auto t0 = Clock::now();
+    builder.processActionObservation(acts, sf);
+    const double step_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    const bool ran = pathLength() != last_path;
+    if (ran) {
+      last_path = pathLength();
+      anchors.push_back(t);
+      mrpt::poses::CPose3D mean;
+      builder.getCurrentPoseEstimation()->getMean(mean);
+      pf_pose = {mean.x(), mean.y(), mean.yaw()};
+      pf_step = t;
+    }
+    inserted += builder.m_statsLastIteration.observationsInserted;
+    // Between filter updates MRPT only accumulates odometry: carry the estimate forward by it.
+    filtered.push_back(
+        {step.timestamp_s, pf_pose.compose(log.steps[pf_step].odometry.between(step.odometry))});
+    char line[200];
+    std::snprintf(line, sizeof line, "%zu,%.9f,%.6g,%zu,%d,%d,%.1f\n", t, step.timestamp_s, step_s,
+                  sf.size(), ran ? 1 : 0, builder.m_statsLastIteration.observationsInserted ? 1 : 0,
+                  residentMegabytes());
+    stats << line;
+    progress.update(t + 1);
+  }
+  progress.finish();
+  const double wall_s = std::chrono::duration<double>(Clock::now() - t_start).count();
+  const double cpu_s = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
+
+  // The most likely particle's path: one pose per filter update, after the initial pose
+  // (MRPT's path starts with the initial pose when it has one more entry than updates).
+  std::deque<mrpt::math::TPose3D> path;
+  builder.getCurrentMostLikelyPath(path);
+  std::vector<std::size_t> path_steps;
+  if (path.size() == anchors.size() + 1) {
+    path_steps.push_back(0);
+  } else if (path.size() != anchors.size()) {
+    throw std::runtime_error("MRPT's path has " + std::to_string(path.size()) + " poses for " +
+                             std::to_string(anchors.size()) + " filter updates");
+  }
+  path_steps.insert(path_steps.end(), anchors.begin(), anchors.end());
+  std::vector<StampedPose> smoothed;
+  smoothed.reserve(log.steps.size());
+  std::size_t k = 0;
+  for (std::size_t t = 0; t < log.steps.size(); ++t) {
+    while (k + 1 < path_steps.size() && path_steps[k + 1] <= t) ++k;
+    if (path_steps.empty()) {
+      smoothed.push_back({log.steps[t].timestamp_s,
+                          start.compose(log.steps[0].odometry.between(log.steps[t].odometry))});
+      continue;
+    }
+    const std::size_t at = path_steps[k] <= t ? path_steps[k] : 0;
+    const dpmap::Pose2 base = path_steps[k] <= t ? toPose2(path[k]) : start;
+    smoothed.push_back({log.steps[t].timestamp_s,
+                        base.compose(log.steps[at].odometry.between(log.steps[t].odometry))});
+  }
+
+  const mrpt::maps::CMultiMetricMap* mm = builder.getCurrentlyBuiltMetricMap();
+  auto grid = mm ? mm->mapByClass<mrpt::maps::COccupancyGridMap2D>() : nullptr;
+  if (!grid)
+    throw UserError(a.config + " [" + s.mrpt_section +
+                    "]: the MRPT configuration builds no occupancy grid (occupancyGrid_count = 0)");
+  const GridExport g = exportMrptGrid(*grid);
+
+  std::vector<dpmap::Pose2> path_poses, odom_poses;
+  for (const auto& p : smoothed) path_poses.push_back(p.pose);
+  for (const auto& st : log.steps)
+    odom_poses.push_back(start.compose(log.steps.front().odometry.between(st.odometry)));
+  const auto out = [&](const char* name) { return (fs::path(s.run.out_dir) / name).string(); };
+  writeTum(out("trajectory.tum"), smoothed);
+  writeTum(out("trajectory_filtered.tum"), filtered);
+  writeMapPng(out("map.png"), g);
+  writeMapWithPathPng(out("map_path.png"), g, path_poses, &odom_poses);
+  writeViaTemp(out("map.gridmap.gz"), [&](const std::string& tmp) {
+    mrpt::io::CFileGZOutputStream f(tmp);
+    auto arch = mrpt::serialization::archiveFrom(f);
+    arch << *grid;
+  });
+  writeFileAtomic(out("stats.csv"), stats.str());
+
+  std::string sonar_mode = "n/a";
+  if (s.run.sensor == "sonar")
+    sonar_mode = s.split_sonar ? "one CObservationRange per sonar"
+                               : "one CObservationRange per ring (MRPT inserts the first sonar)";
+  Json summary = Json::object();
+  summary.set("completed", true)
+      .set("method", "mrpt-rbpf")
+      .set("config", a.config)
+      .set("steps", log.steps.size())
+      .set("particles", mrptParticleCount(opts))
+      .set("pf_algorithm", pfAlgorithmName(opts.PF_options.PF_algorithm))
+      .set("resolution_m", mrptGridResolution(opts))
+      .set("sensor", s.run.sensor)
+      .set("sonar_observations", sonar_mode)
+      .set("motion_model", s.motion_model)
+      .set("seed", s.seed)
+      .set("wall_time_s", wall_s)
+      .set("cpu_time_s", cpu_s)
+      .set("time_per_step_s", wall_s / static_cast<double>(log.steps.size()))
+      .set("peak_rss_mb", peakResidentMegabytes())
+      .set("filter_updates", anchors.size())
+      .set("map_insertions", inserted)
+      .set("observations", observations)
+      .set("final_pose", Json::array({smoothed.back().pose.x_m, smoothed.back().pose.y_m,
+                                      smoothed.back().pose.theta_rad}));
+  Json input = Json::object();
+  input.set("log", s.run.log_path)
+      .set("format", log.format)
+      .set("entries", log.stats.entries)
+      .set("max_range_readings", log.stats.max_range_readings)
+      .set("empty_frames", log.stats.empty_frames)
+      .set("skipped_entries", log.stats.skipped_entries);
+  summary.set("input", input);
+  writeFileAtomic(out("config.ini"),
+                  cfg.effectiveIni() +
+                      "\n; MRPT rbpf-slam text given to "
+                      "MRPT's loader:\n" +
+                      (s.mrpt_config_path.empty() ? std::string() : s.mrpt_ini_text));
+  writeFileAtomic(out("summary.json"), summary.dump());
+  std::fprintf(
+      stderr,
+      "dpslam rbpf: %zu steps, %zu particles, %zu filter updates, %.2f s, peak %.1f MB -> %s\n",
+      log.steps.size(), mrptParticleCount(opts), anchors.size(), wall_s, peakResidentMegabytes(),
+      s.run.out_dir.c_str());
+  return 0;
+}
+
+}  // namespace dpslam
