@@ -47,6 +47,7 @@ CONFIG.ini, read exactly as 'dpslam run' reads it, and writes in the output fold
   trajectory_filtered.tum  the particles' mean at each step, as it was then
   map.png, map_path.png    MRPT's map of the most likely particle (and with the path)
   map.gridmap.gz           that COccupancyGridMap2D, serialized by MRPT
+  map.pgm, map.yaml        ROS map_server map
   stats.csv                per step: time, whether the filter ran, resident memory
   summary.json             totals, timings, peak memory, particles, resolution
   config.ini               the effective configuration and the MRPT text used
@@ -251,6 +252,7 @@ int rbpfCommand(const Args& args) {
   writeTum(out("trajectory_filtered.tum"), filtered);
   writeMapPng(out("map.png"), g);
   writeMapWithPathPng(out("map_path.png"), g, path_poses, &odom_poses);
+  writePgmYaml(out("map.pgm"), out("map.yaml"), g);
   writeViaTemp(out("map.gridmap.gz"), [&](const std::string& tmp) {
     mrpt::io::CFileGZOutputStream f(tmp);
     auto arch = mrpt::serialization::archiveFrom(f);

@@ -23,6 +23,8 @@ const CommandEntry kCommands[] = {
      "drive the simulated robot through a world and write a rawlog with ground truth"},
     {"eval", dpslam::evalCommand, "score a trajectory or a map against ground truth"},
     {"rbpf", dpslam::rbpfCommand, "run MRPT's stock RBPF-SLAM on a log (the baseline of compare)"},
+    {"compare", dpslam::compareCommand,
+     "run DP-SLAM and MRPT's RBPF on one log, report side by side"},
 };
 
 void printHelp() {
