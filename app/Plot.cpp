@@ -123,7 +123,7 @@ cv::Mat renderPlot(const PlotSpec& spec) {
   int divisions = spec.grid_lines;
   double best = std::numeric_limits<double>::infinity();
   const double ylo = y0, yhi = y1 > y0 ? y1 : y0 + 1;
-  for (int dv = std::max(2, spec.grid_lines - 1); dv <= spec.grid_lines + 1; ++dv) {
+  for (int dv = std::max(2, spec.grid_lines - 2); dv <= spec.grid_lines + 1; ++dv) {
     const NiceRange a = niceRange(x0, x1, dv), b = niceRange(ylo, yhi, dv);
     const double waste = (a.max - a.min) / std::max(1e-300, x1 - x0 > 0 ? x1 - x0 : a.max - a.min) +
                          (b.max - b.min) / (yhi - ylo);

@@ -22,9 +22,9 @@ const CommandEntry kCommands[] = {
     {"simulate", dpslam::simulateCommand,
      "drive the simulated robot through a world and write a rawlog with ground truth"},
     {"eval", dpslam::evalCommand, "score a trajectory or a map against ground truth"},
-    {"rbpf", dpslam::rbpfCommand, "run MRPT's stock RBPF-SLAM on a log (the baseline of compare)"},
-    {"compare", dpslam::compareCommand,
-     "run DP-SLAM and MRPT's RBPF on one log, report side by side"},
+    {"rbpf", dpslam::rbpfCommand, "MRPT's stock RBPF-SLAM on a log (compare's baseline)"},
+    {"compare", dpslam::compareCommand, "DP-SLAM vs MRPT RBPF on one log: report.md/html"},
+    {"batch", dpslam::batchCommand, "run an experiment grid in parallel; results.csv, summary.md"},
 };
 
 void printHelp() {

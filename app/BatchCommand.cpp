@@ -1,0 +1,579 @@
+// dpslam batch EXPERIMENTS.ini [--jobs N] [--out DIR] [--emit-jobs FILE] [--emit-slurm FILE]
+// dpslam batch --collect DIR [DIR...]
+// dpslam batch EXPERIMENTS.ini --run-one RUN_ID [--out DIR]
+//
+// Expands an experiment file into runs, runs each in its own process (several at once), keeps
+// going when one fails, skips finished runs when started again, and merges everything into
+// results.csv, summary.md and plots. For clusters it writes the run commands instead
+// (GNU parallel, Slurm array) and merges their results with --collect.
+
+#include "app/Batch.h"
+#include "app/ChildProcess.h"
+#include "app/Commands.h"
+#include "app/CompareSetup.h"
+#include "app/Config.h"
+#include "app/Evaluation.h"
+#include "app/FileUtil.h"
+#include "app/Json.h"
+#include "app/Plot.h"
+#include "app/Report.h"
+#include "app/TrajectoryIO.h"
+
+#include <sys/wait.h>
+#include <unistd.h>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <thread>
+
+namespace dpslam {
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kBatchHelp =
+    R"(usage: dpslam batch EXPERIMENTS.ini [--jobs N] [--out DIR]
+       dpslam batch EXPERIMENTS.ini --list | --emit-jobs FILE | --emit-slurm FILE
+       dpslam batch --collect DIR [MORE_DIRS...]
+       dpslam batch EXPERIMENTS.ini --run-one RUN_ID [--out DIR]
+
+Runs the product of an experiment file's datasets, methods (DP-SLAM: dpslam, MRPT RBPF:
+rbpf), parameter values and seeds. Each run is its own process ('dpslam batch --run-one',
+which runs the method as a child process and measures it like 'dpslam compare': wall time,
+CPU time and peak resident memory from wait4's rusage), --jobs at a time, with a progress bar.
+Runs are single-threaded (filter.threads = 1) so parallel runs do not compete for cores and
+both methods are timed alike. A run that fails or crashes is recorded as failed with its error
+and the others go on. Started again, the batch skips finished runs; a run without a complete
+result (result.json with status ok and its summary.json completed) is run again from scratch.
+
+Writes in DIR ([batch] dir, or --out):
+  runs/RUN_ID/     each run: config.in.ini, the method's outputs, child.log, result.json
+  logs/RUN_ID.log  the run process's own messages
+  results.csv      one row per run: parameters, status, error, errors, times, memory
+  summary.md       mean ± std over seeds per configuration, failed runs, plots
+  plots/           error and time per step against particles, per dataset and method
+
+options:
+  --jobs N           runs at once (default: [batch] jobs, else the number of cores)
+  --out DIR          output folder (overrides [batch] dir)
+  --list             print the runs and their state, run nothing
+  --emit-jobs FILE   write one shell command per unfinished run (for GNU parallel, e.g.
+                     'parallel --sshloginfile HOSTS < FILE' with DIR on a shared disk),
+                     run nothing
+  --emit-slurm FILE  write a Slurm job-array script with the same commands ('sbatch FILE')
+  --collect DIR...   merge the results of DIR (and of more folders, e.g. copied back from
+                     other machines; a folder may hold runs/ or just a results.csv) into
+                     DIR/results.csv, DIR/summary.md and DIR/plots/
+  --run-one RUN_ID   do one run (what --emit-jobs writes)
+  --help             this text
+
+The experiment file (see config/batch-track.ini, which documents every key):
+  [batch]          datasets = NAMES (default: every [dataset.*]), methods = dpslam rbpf,
+                   seeds = 1 2 3, dir, jobs
+  [dataset.NAME]   config = a 'dpslam compare' config (log, both methods' settings, ground
+                   truth); set = SECTION.key=value ... (overrides, no spaces in values)
+  [param.NAME]     values = v1 v2 ...; dpslam = SECTION.key; rbpf = SECTION.key (a parameter
+                   without a key for a method does not multiply that method's runs)
+)";
+
+struct BatchArgs {
+  std::string experiment, out, emit_jobs, emit_slurm, run_one;
+  std::vector<std::string> collect;
+  long jobs = -1;
+  bool list = false;
+};
+
+BatchArgs parseArgs(const Args& args) {
+  BatchArgs b;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    const auto value = [&](const char* what) -> std::string {
+      if (i + 1 >= args.size()) throw UserError(a + " needs " + what);
+      return args[++i];
+    };
+    if (a == "--help" || a == "-h") {
+      std::fputs(kBatchHelp, stdout);
+      std::exit(0);
+    } else if (a == "--jobs" || a == "-j") {
+      const std::string v = value("a number");
+      char* end = nullptr;
+      b.jobs = std::strtol(v.c_str(), &end, 10);
+      if (*end != '\0' || b.jobs < 1 || b.jobs > 4096)
+        throw UserError("--jobs: '" + v + "' is not a number of jobs (1-4096)");
+    } else if (a == "--out") {
+      b.out = value("a folder");
+    } else if (a == "--emit-jobs") {
+      b.emit_jobs = value("a file");
+    } else if (a == "--emit-slurm") {
+      b.emit_slurm = value("a file");
+    } else if (a == "--run-one") {
+      b.run_one = value("a run id");
+    } else if (a == "--list") {
+      b.list = true;
+    } else if (a == "--collect") {
+      b.collect.push_back(value("a folder"));
+      while (i + 1 < args.size() && args[i + 1].rfind("--", 0) != 0) b.collect.push_back(args[++i]);
+    } else if (a.rfind("--", 0) == 0) {
+      throw UserError("unknown option '" + a + "' (see dpslam batch --help)");
+    } else if (b.experiment.empty()) {
+      b.experiment = a;
+    } else {
+      throw UserError("unexpected argument '" + a + "' (one EXPERIMENTS.ini expected)");
+    }
+  }
+  if (!b.collect.empty()) {
+    if (!b.experiment.empty() || !b.run_one.empty() || !b.emit_jobs.empty() ||
+        !b.emit_slurm.empty() || b.list)
+      throw UserError("--collect takes only folders (see dpslam batch --help)");
+    return b;
+  }
+  if (b.experiment.empty()) throw UserError("missing EXPERIMENTS.ini (see dpslam batch --help)");
+  return b;
+}
+
+std::string nowIso() {
+  char b[32];
+  const std::time_t t = std::time(nullptr);
+  std::strftime(b, sizeof b, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return b;
+}
+
+double num(const Json& j, const char* k) {
+  const Json* v = j.find(k);
+  return v && (v->type() == Json::Type::Int || v->type() == Json::Type::UInt ||
+               v->type() == Json::Type::Double)
+             ? v->asDouble()
+             : std::nan("");
+}
+
+// ---- one run ----------------------------------------------------------------------------
+
+ResultRow doRun(const Experiment& e, const BatchRun& run, const std::string& out) {
+  const std::string run_dir = (fs::path(out) / "runs" / run.id).string();
+  std::error_code ec;
+  fs::remove_all(run_dir, ec);  // whatever is there is not a finished run: start clean
+  ensureDirectory(run_dir);
+  ResultRow row;
+  row.run_id = run.id;
+  row.dataset = run.dataset;
+  row.method = run.method;
+  row.seed = run.seed;
+  row.params = run.params;
+  for (const auto& c : resultColumns()) row.values[c] = std::nan("");
+  try {
+    const BatchDataset* ds = nullptr;
+    for (const auto& d : e.datasets)
+      if (d.name == run.dataset) ds = &d;
+    const CompareSetup c = loadCompareSetup(ds->config, run.overrides, run_dir);
+    const std::string cfg = (fs::path(run_dir) / "config.in.ini").string();
+    writeFileAtomic(cfg, run.method == "dpslam" ? c.dpslam_ini : c.rbpf_ini);
+    const std::string log = (fs::path(run_dir) / "child.log").string();
+    const ChildResult ch =
+        runChild({selfExecutable(), run.method == "dpslam" ? "run" : "rbpf", cfg, "--out", run_dir},
+                 log, log);
+    row.values["process_wall_s"] = ch.wall_s;
+    row.values["cpu_s"] = ch.cpu_s();
+    row.values["peak_rss_mb"] = ch.max_rss_mb;
+    if (!ch.ok()) throw UserError(ch.describe() + ": " + lastLine(log));
+    const std::string sp = (fs::path(run_dir) / "summary.json").string();
+    const Json s = Json::parse(readFileMaybeGz(sp), sp);
+    const Json* done = s.find("completed");
+    if (!done || done->type() != Json::Type::Bool || !done->asBool())
+      throw UserError(sp + " does not say completed");
+    row.values["filter_wall_s"] = num(s, "wall_time_s");
+    row.values["time_per_step_s"] = num(s, "time_per_step_s");
+    row.values["peak_vmhwm_mb"] = num(s, "peak_rss_mb");
+    row.values["steps"] = num(s, "steps");
+    row.values["particles"] = num(s, "particles");
+    row.values["resolution_m"] = num(s, "resolution_m");
+    const auto traj = readTum((fs::path(run_dir) / "trajectory.tum").string());
+    const RunMetrics m = evaluateRun(traj, c.gt, (fs::path(run_dir) / "map.png").string(),
+                                     (fs::path(run_dir) / "map.yaml").string());
+    row.values["primary_error_m"] = m.primaryError();
+    row.values["ate_rmse_m"] = m.ate_rmse_m;
+    row.values["ate_mean_m"] = m.ate_mean_m;
+    row.values["rpe_trans_rmse_m"] = m.rpe_trans_rmse_m;
+    row.values["rel_trans_mean_m"] = m.rel_trans_mean_m;
+    row.values["rel_rot_mean_deg"] = m.rel_rot_mean_deg;
+    row.values["final_error_m"] = m.final_error_m;
+    row.values["final_error_deg"] = m.final_error_deg;
+    row.values["map_agreement"] = m.has_map_score ? m.map.agreement : std::nan("");
+    row.status = "ok";
+  } catch (const std::exception& ex) {
+    row.status = "failed";
+    row.error = ex.what();
+  }
+  row.finished_at = nowIso();
+  writeFileAtomic((fs::path(run_dir) / "result.json").string(), toJson(row).dump());
+  return row;
+}
+
+// ---- collect: results.csv, summary.md, plots ------------------------------------------
+
+std::vector<ResultRow> readResults(const std::string& dir) {
+  std::vector<ResultRow> rows;
+  const fs::path runs = fs::path(dir) / "runs";
+  std::error_code ec;
+  if (fs::is_directory(runs, ec)) {
+    for (const auto& ent : fs::directory_iterator(runs)) {
+      const fs::path r = ent.path() / "result.json";
+      if (!fs::is_regular_file(r, ec)) continue;  // not finished (or not started)
+      const std::string text = readFileMaybeGz(r.string());
+      rows.push_back(resultFromJson(Json::parse(text, r.string()), r.string()));
+      // A result that says ok but has no complete summary is not to be trusted.
+      if (rows.back().status == "ok" && runState(ent.path().string()) != RunState::Finished) {
+        rows.back().status = "failed";
+        rows.back().error = "incomplete run folder (no completed summary.json)";
+      }
+    }
+  } else if (fs::is_regular_file(fs::path(dir) / "results.csv", ec)) {
+    const std::string p = (fs::path(dir) / "results.csv").string();
+    rows = parseResultsCsv(readFileMaybeGz(p), p);
+  } else {
+    throw UserError(dir + ": neither a runs/ folder nor a results.csv");
+  }
+  return rows;
+}
+
+std::string paramsLabel(const std::vector<std::pair<std::string, std::string>>& ps,
+                        const std::string& skip) {
+  std::string s;
+  for (const auto& [k, v] : ps)
+    if (!v.empty() && k != skip) s += (s.empty() ? "" : ", ") + k + "=" + v;
+  return s;
+}
+
+const char* methodName(const std::string& m) {
+  return m == "dpslam" ? "DP-SLAM" : m == "rbpf" ? "MRPT RBPF" : m.c_str();
+}
+
+void writeCollected(const std::string& out, const std::vector<ResultRow>& rows) {
+  ensureDirectory(out);
+  writeFileAtomic((fs::path(out) / "results.csv").string(), resultsCsv(rows));
+  const auto sums = summarize(rows);
+  std::set<std::string> names;
+  for (const auto& r : rows)
+    for (const auto& [k, v] : r.params) names.insert(k);
+  const std::string xparam = names.count("particles") ? "particles"
+                             : names.empty()          ? std::string()
+                                                      : *names.begin();
+  Report rep("dpslam batch: " + fs::path(out).filename().string());
+  std::size_t ok = 0, failed = 0;
+  for (const auto& r : rows) (r.status == "ok" ? ok : failed)++;
+  rep.paragraph(std::to_string(rows.size()) + " runs: " + std::to_string(ok) + " ok, " +
+                std::to_string(failed) + " failed. Mean ± sample standard deviation (n − 1) " +
+                "over the seeds of each configuration, ok runs only. Error = ATE RMSE where " +
+                "the dataset has a ground-truth trajectory, else the mean relation error, else " +
+                "the final pose error. Times and memory are the run's own process (wait4 " +
+                "rusage; wall time by the parent's clock), one thread per run.");
+  std::set<std::string> datasets;
+  for (const auto& s : sums) datasets.insert(s.dataset);
+  ensureDirectory((fs::path(out) / "plots").string());
+  for (const auto& d : datasets) {
+    rep.heading("Dataset " + d);
+    std::vector<std::vector<std::string>> t;
+    std::vector<std::string> h = {"method"};
+    for (const auto& n : names) h.push_back(n);
+    for (const char* c : {"runs ok/all", "error [m]", "final error [m]", "wall [s]", "CPU [s]",
+                          "time/step [ms]", "peak RSS [MiB]"})
+      h.push_back(c);
+    t.push_back(h);
+    for (const auto& s : sums) {
+      if (s.dataset != d) continue;
+      std::vector<std::string> row = {methodName(s.method)};
+      for (const auto& n : names) {
+        std::string v = "–";
+        for (const auto& [k, val] : s.params)
+          if (k == n && !val.empty()) v = val;
+        row.push_back(v);
+      }
+      row.push_back(std::to_string(s.runs - s.failed) + "/" + std::to_string(s.runs));
+      row.push_back(formatMeanStd(s.stats.at("primary_error_m")));
+      row.push_back(formatMeanStd(s.stats.at("final_error_m")));
+      row.push_back(formatMeanStd(s.stats.at("process_wall_s"), "%.2f"));
+      row.push_back(formatMeanStd(s.stats.at("cpu_s"), "%.2f"));
+      MeanStdN ms = s.stats.at("time_per_step_s");
+      ms.mean *= 1000;
+      ms.std *= 1000;
+      row.push_back(formatMeanStd(ms, "%.2f"));
+      row.push_back(formatMeanStd(s.stats.at("peak_rss_mb"), "%.1f"));
+      t.push_back(row);
+    }
+    rep.table(t);
+    if (xparam.empty()) continue;
+    // One series per method and combination of the other parameters.
+    std::map<std::string, PlotSeries> err, tim;
+    for (const auto& s : sums) {
+      if (s.dataset != d) continue;
+      std::string xv;
+      for (const auto& [k, v] : s.params)
+        if (k == xparam) xv = v;
+      char* end = nullptr;
+      const double x = std::strtod(xv.c_str(), &end);
+      if (xv.empty() || *end != '\0') continue;
+      const std::string others = paramsLabel(s.params, xparam);
+      const std::string label =
+          std::string(methodName(s.method)) + (others.empty() ? "" : " (" + others + ")");
+      auto& pe = err[label];
+      auto& pt = tim[label];
+      pe.label = pt.label = label;
+      pe.x.push_back(x);
+      pt.x.push_back(x);
+      pe.y.push_back(s.stats.at("primary_error_m").mean);
+      pt.y.push_back(s.stats.at("time_per_step_s").mean * 1000);
+    }
+    if (err.empty()) continue;
+    const auto plot = [&](std::map<std::string, PlotSeries>& series, const std::string& what,
+                          const std::string& ylabel, const std::string& file) {
+      PlotSpec ps;
+      ps.title = d + ": " + what + " against " + xparam + " (mean over seeds)";
+      ps.x_label = xparam;
+      ps.y_label = ylabel;
+      std::size_t k = 0;
+      for (auto& [label, s] : series) {
+        // Sort by x so the line goes left to right.
+        std::vector<std::size_t> order(s.x.size());
+        for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+        std::sort(order.begin(), order.end(),
+                  [&](std::size_t a, std::size_t b) { return s.x[a] < s.x[b]; });
+        PlotSeries o;
+        o.label = label;
+        o.color = seriesColor(k++);
+        for (std::size_t i : order) {
+          o.x.push_back(s.x[i]);
+          o.y.push_back(s.y[i]);
+        }
+        ps.series.push_back(o);
+      }
+      try {
+        writePlotPng((fs::path(out) / "plots" / file).string(), ps);
+        rep.image("plots/" + file, ps.title);
+      } catch (const UserError& ex) {
+        rep.paragraph(std::string("No plot of ") + what + ": " + ex.what());
+      }
+    };
+    std::string safe = d;
+    for (char& ch : safe)
+      if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '_') ch = '_';
+    plot(err, "error", "error [m]", "error_vs_" + xparam + "_" + safe + ".png");
+    plot(tim, "time per step", "time per step [ms]", "time_vs_" + xparam + "_" + safe + ".png");
+  }
+  std::vector<std::string> fails;
+  for (const auto& r : rows)
+    if (r.status != "ok") fails.push_back("`" + r.run_id + "`: " + r.error);
+  if (!fails.empty()) {
+    rep.heading("Failed runs");
+    rep.bullets(fails);
+  }
+  rep.paragraph("All rows: `results.csv`. Each run's outputs: `runs/RUN_ID/`.");
+  writeFileAtomic((fs::path(out) / "summary.md").string(), rep.markdown());
+}
+
+int collect(const std::vector<std::string>& dirs) {
+  std::vector<ResultRow> all;
+  for (const auto& d : dirs) {
+    auto r = readResults(d);
+    all.insert(all.end(), r.begin(), r.end());
+  }
+  const auto merged = mergeResults(all);
+  writeCollected(dirs.front(), merged);
+  std::size_t ok = 0;
+  for (const auto& r : merged) ok += r.status == "ok";
+  std::fprintf(stderr,
+               "dpslam batch: %zu runs (%zu ok, %zu failed) -> %s/results.csv, summary.md\n",
+               merged.size(), ok, merged.size() - ok, dirs.front().c_str());
+  return 0;
+}
+
+// ---- the master ------------------------------------------------------------------------
+
+std::string runCommandLine(const Experiment& e, const std::string& out_abs, const BatchRun& r) {
+  return "cd " + shellQuote(fs::current_path().string()) + " && " + shellQuote(selfExecutable()) +
+         " batch " + shellQuote(e.path) + " --out " + shellQuote(out_abs) + " --run-one " +
+         shellQuote(r.id);
+}
+
+class BatchProgress {
+ public:
+  BatchProgress(std::size_t total, std::size_t skipped)
+      : total_(total),
+        done_(skipped),
+        tty_(::isatty(2)),
+        start_(std::chrono::steady_clock::now()) {}
+  void update(std::size_t running, std::size_t failed, const std::string& last) {
+    const double el =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    const std::size_t fresh = done_ - skipped0_;
+    const double eta = fresh ? el / fresh * static_cast<double>(total_ - done_) : 0;
+    const int width = 30;
+    const int fill = total_ ? static_cast<int>(width * done_ / total_) : width;
+    if (tty_)
+      std::fprintf(stderr, "\r[%.*s%*s] %zu/%zu runs, %zu failed, %zu running, ETA %.0f s   ", fill,
+                   "##############################", width - fill, "", done_, total_, failed,
+                   running, eta);
+    else if (!last.empty())
+      std::fprintf(stderr,
+                   "dpslam batch: %zu/%zu runs done (%zu failed, %zu running), ETA %.0f s: %s\n",
+                   done_, total_, failed, running, eta, last.c_str());
+  }
+  void finishOne() { ++done_; }
+  void end() {
+    if (tty_) std::fputc('\n', stderr);
+  }
+  void setSkipped(std::size_t s) { skipped0_ = s; }
+
+ private:
+  std::size_t total_, done_, skipped0_ = 0;
+  bool tty_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+}  // namespace
+
+int batchCommand(const Args& args) {
+  const BatchArgs a = parseArgs(args);
+  if (!a.collect.empty()) return collect(a.collect);
+
+  const Experiment e = loadExperiment(a.experiment);
+  const std::string out = a.out.empty() ? e.out_dir : a.out;
+  const std::string out_abs = fs::absolute(out).lexically_normal().string();
+  const std::vector<BatchRun> runs = expandRuns(e);
+
+  if (!a.run_one.empty()) {
+    for (const auto& r : runs)
+      if (r.id == a.run_one) {
+        const ResultRow row = doRun(e, r, out_abs);
+        std::fprintf(stderr, "dpslam batch: %s: %s%s%s\n", r.id.c_str(), row.status.c_str(),
+                     row.error.empty() ? "" : ": ", row.error.c_str());
+        return row.status == "ok" ? 0 : 1;
+      }
+    throw UserError(a.experiment + ": no run '" + a.run_one + "' (see dpslam batch --list)");
+  }
+
+  // Every dataset's config must be valid as it stands, before anything runs.
+  for (const auto& d : e.datasets) loadCompareSetup(d.config, d.overrides);
+
+  std::vector<const BatchRun*> pending;
+  std::size_t finished = 0;
+  for (const auto& r : runs) {
+    const RunState st = runState((fs::path(out_abs) / "runs" / r.id).string());
+    if (st == RunState::Finished)
+      ++finished;
+    else
+      pending.push_back(&r);
+  }
+  if (a.list) {
+    for (const auto& r : runs) {
+      const RunState st = runState((fs::path(out_abs) / "runs" / r.id).string());
+      std::printf("%-8s %s\n",
+                  st == RunState::Finished ? "done"
+                  : st == RunState::Failed ? "failed"
+                                           : "todo",
+                  r.id.c_str());
+    }
+    return 0;
+  }
+  if (!a.emit_jobs.empty() || !a.emit_slurm.empty()) {
+    std::string lines;
+    for (const BatchRun* r : pending) lines += runCommandLine(e, out_abs, *r) + "\n";
+    if (!a.emit_jobs.empty()) {
+      writeFileAtomic(a.emit_jobs, lines);
+      std::fprintf(stderr,
+                   "dpslam batch: %zu commands in %s (e.g. parallel --sshloginfile HOSTS < %s), "
+                   "then: dpslam batch --collect %s\n",
+                   pending.size(), a.emit_jobs.c_str(), a.emit_jobs.c_str(), out_abs.c_str());
+    }
+    if (!a.emit_slurm.empty()) {
+      if (pending.empty()) throw UserError("every run is finished: no Slurm array to write");
+      std::string s =
+          "#!/bin/bash\n"
+          "# dpslam batch " +
+          e.path + ": " + std::to_string(pending.size()) +
+          " runs as a Slurm job array. Submit: sbatch " + a.emit_slurm +
+          "\n# then merge: dpslam batch --collect " + out_abs +
+          "\n#SBATCH --job-name=dpslam-batch\n#SBATCH --array=0-" +
+          std::to_string(pending.size() - 1) +
+          "\n#SBATCH --cpus-per-task=1\n#SBATCH --output=" + out_abs +
+          "/logs/slurm-%A_%a.log\nset -euo pipefail\ncmds=(\n";
+      for (const BatchRun* r : pending)
+        s += "  " + shellQuote(runCommandLine(e, out_abs, *r)) + "\n";
+      s += ")\nmkdir -p " + shellQuote(out_abs + "/logs") +
+           "\nbash -c \"${cmds[$SLURM_ARRAY_TASK_ID]}\"\n";
+      writeFileAtomic(a.emit_slurm, s);
+      fs::permissions(a.emit_slurm, fs::perms::owner_exec | fs::perms::group_exec,
+                      fs::perm_options::add);
+      std::fprintf(stderr, "dpslam batch: Slurm array of %zu runs in %s\n", pending.size(),
+                   a.emit_slurm.c_str());
+    }
+    return 0;
+  }
+
+  long jobs = a.jobs > 0   ? a.jobs
+              : e.jobs > 0 ? e.jobs
+                           : static_cast<long>(std::max(1u, std::thread::hardware_concurrency()));
+  ensureDirectory((fs::path(out_abs) / "runs").string());
+  ensureDirectory((fs::path(out_abs) / "logs").string());
+  std::fprintf(stderr,
+               "dpslam batch: %zu runs (%zu finished before, %zu to run), %ld at a time -> %s\n",
+               runs.size(), finished, pending.size(), jobs, out_abs.c_str());
+  const std::string self = selfExecutable();
+  BatchProgress progress(runs.size(), finished);
+  progress.setSkipped(finished);
+  std::map<pid_t, const BatchRun*> running;
+  std::size_t next = 0, failed = 0;
+  progress.update(0, 0, "");
+  while (next < pending.size() || !running.empty()) {
+    while (next < pending.size() && static_cast<long>(running.size()) < jobs) {
+      const BatchRun* r = pending[next++];
+      const std::string log = (fs::path(out_abs) / "logs" / (r->id + ".log")).string();
+      std::error_code ec;
+      fs::remove(log, ec);
+      const pid_t pid =
+          spawnChild({self, "batch", e.path, "--out", out_abs, "--run-one", r->id}, log, log);
+      running[pid] = r;
+    }
+    ChildResult cr;
+    const pid_t pid = waitChild(-1, cr);
+    if (pid < 0) break;
+    const auto it = running.find(pid);
+    if (it == running.end()) continue;
+    const BatchRun* r = it->second;
+    running.erase(it);
+    const std::string run_dir = (fs::path(out_abs) / "runs" / r->id).string();
+    RunState st = runState(run_dir);
+    if (st == RunState::NotDone) {
+      // The run process died before recording a result: record it as failed here.
+      const std::string log = (fs::path(out_abs) / "logs" / (r->id + ".log")).string();
+      ResultRow row;
+      row.run_id = r->id;
+      row.dataset = r->dataset;
+      row.method = r->method;
+      row.seed = r->seed;
+      row.params = r->params;
+      for (const auto& c : resultColumns()) row.values[c] = std::nan("");
+      row.status = "failed";
+      row.error = "run process " + cr.describe() + ": " + lastLine(log);
+      row.finished_at = nowIso();
+      ensureDirectory(run_dir);
+      writeFileAtomic((fs::path(run_dir) / "result.json").string(), toJson(row).dump());
+      st = RunState::Failed;
+    }
+    failed += st == RunState::Failed;
+    progress.finishOne();
+    progress.update(running.size(), failed, r->id + (st == RunState::Failed ? " FAILED" : " ok"));
+  }
+  progress.end();
+  collect({out_abs});
+  if (failed) {
+    std::fprintf(stderr, "dpslam batch: %zu of %zu runs failed (see %s/summary.md)\n", failed,
+                 pending.size(), out_abs.c_str());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace dpslam
