@@ -97,6 +97,10 @@ Experiment loadExperiment(const std::string& path) {
       throw UserError(path + ": [" + s + "]: the name '" + p.name +
                       "' is reserved (seeds go in [batch] seeds)");
     p.values = words(cfg.requireString(s, "values"));
+    for (std::size_t i = 0; i < p.values.size(); ++i)
+      for (std::size_t j = 0; j < i; ++j)
+        if (p.values[i] == p.values[j])
+          throw UserError(cfg.where(s, "values") + ": '" + p.values[i] + "' repeated");
     for (const auto& m : kMethods) {
       const std::string k = cfg.getString(s, m, "");
       if (k.empty()) continue;

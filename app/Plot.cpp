@@ -156,12 +156,14 @@ cv::Mat renderPlot(const PlotSpec& spec) {
     cv::cvtColor(diff, mask, cv::COLOR_BGR2GRAY);
     mask = mask > 0;
     with_line.copyTo(plot, mask);
-    if (xs[k].size() == 1) {  // Plot2d draws a lone point very small: mark it
-      const double u = (xs[k][0] - rx.min) / (rx.max - rx.min) * (pw - 1);
-      const double v = (1 - (ys[k][0] - ry.min) / (ry.max - ry.min)) * (ph - 1);
-      cv::circle(plot, cv::Point(static_cast<int>(u), static_cast<int>(v)), 4, spec.series[k].color,
-                 cv::FILLED, cv::LINE_AA);
-    }
+    if (xs[k].size() <= 20)  // few points (a sweep): mark each, Plot2d only joins them
+      for (std::size_t i = 0; i < xs[k].size(); ++i) {
+        const double u = (xs[k][i] - rx.min) / (rx.max - rx.min) * (pw - 1);
+        const double v = (1 - (ys[k][i] - ry.min) / (ry.max - ry.min)) * (ph - 1);
+        cv::circle(plot,
+                   cv::Point(static_cast<int>(std::lround(u)), static_cast<int>(std::lround(v))), 4,
+                   spec.series[k].color, cv::FILLED, cv::LINE_AA);
+      }
   }
 
   cv::Mat img(spec.height, spec.width, CV_8UC3, kBackground);
@@ -203,7 +205,7 @@ cv::Mat renderPlot(const PlotSpec& spec) {
   // Legend, top right inside the plot.
   int ly = top + 16;
   for (std::size_t k = 0; k < spec.series.size(); ++k) {
-    if (spec.series[k].label.empty()) continue;
+    if (spec.series[k].label.empty() || xs[k].empty()) continue;  // nothing drawn: no entry
     int base = 0;
     const cv::Size sz = cv::getTextSize(spec.series[k].label, font, fs, 1, &base);
     const int lx = left + pw - sz.width - 36;
