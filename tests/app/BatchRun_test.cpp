@@ -1,0 +1,160 @@
+// End-to-end tests of `dpslam batch`: parallel runs in their own processes, a failing run
+// recorded without stopping the others, resume, --emit-jobs/--emit-slurm and --collect.
+
+#include "app/Batch.h"
+#include "app/FileUtil.h"
+#include "app/Json.h"
+
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kSource = DPSLAM_SOURCE_DIR;
+
+fs::path tempDir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() /
+                     ("dpslam_batchrun_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int dpslam(const std::string& args, const fs::path& dir, std::string* err = nullptr) {
+  const std::string cmd =
+      std::string(DPSLAM_BINARY) + " " + args + " > /dev/null 2> " + (dir / "stderr.txt").string();
+  const int status = std::system(cmd.c_str());
+  if (err) *err = slurp(dir / "stderr.txt");
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// 2 x DP-SLAM (penetration) + 2 x DP-SLAM (thesis-binary: fails, the compare config has
+// penetration-only keys) + 2 x MRPT = 6 runs of 30 steps.
+std::string writeExperiment(const fs::path& d) {
+  const std::string p = (d / "exp.ini").string();
+  std::ofstream(p) << "[batch]\nseeds = 1\nmethods = dpslam rbpf\n[dataset.track]\nconfig = "
+                   << kSource
+                   << "/config/compare-track.ini\nset = input.max_steps=30 output.progress=off "
+                      "rbpf.progress=off\n[param.particles]\nvalues = 2 4\n"
+                      "dpslam = filter.particles\nrbpf = MappingApplication.sampleSize\n"
+                      "[param.sensor_model]\nvalues = penetration thesis-binary\n"
+                      "dpslam = sensor.model\n";
+  return p;
+}
+
+std::vector<dpslam::ResultRow> results(const fs::path& out) {
+  return dpslam::parseResultsCsv(slurp(out / "results.csv"), "results.csv");
+}
+
+TEST(BatchRun, RunsInParallelRecordsFailuresAndResumes) {
+  const fs::path d = tempDir("run");
+  const std::string exp = writeExperiment(d);
+  const fs::path out = d / "out";
+  std::string err;
+  // Some runs fail: the exit code says so, the others ran.
+  EXPECT_EQ(dpslam("batch " + exp + " --jobs 2 --out " + out.string(), d, &err), 1) << err;
+  auto rows = results(out);
+  ASSERT_EQ(rows.size(), 6u);
+  std::size_t ok = 0;
+  for (const auto& r : rows) {
+    if (r.status == "ok") {
+      ++ok;
+      EXPECT_GT(r.values.at("primary_error_m"), 0) << r.run_id;
+      EXPECT_EQ(r.values.at("steps"), 30) << r.run_id;
+      EXPECT_GT(r.values.at("peak_rss_mb"), 20) << r.run_id;
+      EXPECT_GT(r.values.at("process_wall_s"), 0) << r.run_id;
+      // The particle count reached the method.
+      EXPECT_EQ(std::to_string(static_cast<int>(r.values.at("particles"))), r.params[0].second);
+    } else {
+      EXPECT_EQ(r.params[1].second, "thesis-binary") << r.run_id;
+      EXPECT_NE(r.error.find("cone_rays"), std::string::npos) << r.error;
+    }
+  }
+  EXPECT_EQ(ok, 4u);
+  const std::string md = slurp(out / "summary.md");
+  EXPECT_NE(md.find("## Failed runs"), std::string::npos);
+  EXPECT_NE(md.find("| DP-SLAM | 2 | penetration | 1/1 |"), std::string::npos) << md;
+  EXPECT_TRUE(fs::exists(out / "plots" / "error_vs_particles_track.png"));
+  EXPECT_TRUE(fs::exists(out / "plots" / "time_vs_particles_track.png"));
+
+  // Resume: finished runs are skipped (their result files untouched); a run whose summary
+  // is gone (half-finished) runs again; failed runs are tried again.
+  const std::string keep = "track__rbpf__particles=2__seed=1";
+  const std::string broken = "track__dpslam__particles=4__sensor_model=penetration__seed=1";
+  const auto keep_time = fs::last_write_time(out / "runs" / keep / "result.json");
+  fs::remove(out / "runs" / broken / "summary.json");
+  EXPECT_EQ(dpslam::runState((out / "runs" / broken).string()), dpslam::RunState::NotDone);
+  EXPECT_EQ(dpslam("batch " + exp + " --list --out " + out.string(), d), 0);
+  EXPECT_EQ(dpslam("batch " + exp + " --jobs 2 --out " + out.string(), d, &err), 1);
+  EXPECT_NE(err.find("6 runs (3 finished before, 3 to run)"), std::string::npos) << err;
+  EXPECT_EQ(fs::last_write_time(out / "runs" / keep / "result.json"), keep_time);
+  EXPECT_EQ(dpslam::runState((out / "runs" / broken).string()), dpslam::RunState::Finished);
+  EXPECT_EQ(results(out).size(), 6u);
+
+  // --emit-jobs: one command per unfinished run (the two failing ones), runnable as is.
+  const fs::path jobs = d / "jobs.txt";
+  EXPECT_EQ(dpslam("batch " + exp + " --out " + out.string() + " --emit-jobs " + jobs.string() +
+                       " --emit-slurm " + (d / "array.sh").string(),
+                   d),
+            0);
+  const std::string j = slurp(jobs);
+  EXPECT_EQ(std::count(j.begin(), j.end(), '\n'), 2);
+  EXPECT_NE(j.find("--run-one track__dpslam__particles=2__sensor_model=thesis-binary__seed=1"),
+            std::string::npos);
+  const std::string slurm = slurp(d / "array.sh");
+  EXPECT_NE(slurm.find("#SBATCH --array=0-1"), std::string::npos);
+  const std::string first = j.substr(0, j.find('\n'));
+  EXPECT_EQ(
+      std::system(("bash -c " + dpslam::shellQuote(first) + " > /dev/null 2>&1").c_str()) != 0,
+      true);  // it runs (and this run fails again, recorded as failed)
+  EXPECT_EQ(dpslam::runState(
+                (out / "runs" / "track__dpslam__particles=2__sensor_model=thesis-binary__seed=1")
+                    .string()),
+            dpslam::RunState::Failed);
+}
+
+TEST(BatchRun, CollectMergesResultsFromSeveralMachines) {
+  const fs::path d = tempDir("collect");
+  const std::string exp = (d / "exp.ini").string();
+  std::ofstream(exp) << "[batch]\nseeds = 1 2\nmethods = rbpf\n[dataset.track]\nconfig = "
+                     << kSource
+                     << "/config/compare-track.ini\nset = input.max_steps=20 rbpf.progress=off\n";
+  // Two "machines" each do one of the two runs.
+  const fs::path a = d / "a", b = d / "b";
+  EXPECT_EQ(dpslam("batch " + exp + " --out " + a.string() + " --run-one track__rbpf__seed=1", d),
+            0);
+  EXPECT_EQ(dpslam("batch " + exp + " --out " + b.string() + " --run-one track__rbpf__seed=2", d),
+            0);
+  EXPECT_EQ(dpslam("batch --collect " + a.string() + " " + b.string(), d), 0);
+  auto rows = results(a);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].run_id, "track__rbpf__seed=1");
+  EXPECT_EQ(rows[1].run_id, "track__rbpf__seed=2");
+  // A results.csv alone (no runs/ folder) merges too, and is not double counted.
+  const fs::path c = d / "c";
+  fs::create_directories(c);
+  fs::copy_file(a / "results.csv", c / "results.csv");
+  EXPECT_EQ(dpslam("batch --collect " + a.string() + " " + c.string(), d), 0);
+  EXPECT_EQ(results(a).size(), 2u);
+  const std::string md = slurp(a / "summary.md");
+  EXPECT_NE(md.find("| MRPT RBPF | 2/2 |"), std::string::npos) << md;
+  std::string err;
+  EXPECT_EQ(dpslam("batch --collect " + (d / "nothing").string(), d, &err), 1);
+  EXPECT_NE(err.find("neither a runs/ folder nor a results.csv"), std::string::npos) << err;
+}
+
+}  // namespace

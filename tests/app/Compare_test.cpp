@@ -1,0 +1,242 @@
+// End-to-end tests of `dpslam rbpf` and `dpslam compare`: the real binary on the bundled track
+// (cut short), every number of the report checked against an independent evaluation, and bad
+// input giving one-line errors and no half-written output folder.
+
+#include "app/EvalIO.h"
+#include "app/EvalMetrics.h"
+#include "app/Json.h"
+#include "app/TrajectoryIO.h"
+
+#include <mrpt/io/CFileGZInputStream.h>
+#include <mrpt/maps/COccupancyGridMap2D.h>
+#include <mrpt/serialization/CArchive.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kSource = DPSLAM_SOURCE_DIR;
+const std::string kCompare = kSource + "/config/compare-track.ini";
+const std::string kGt = kSource + "/datasets/track/track.groundtruth.tum";
+// The track, first 60 steps, a few particles.
+const std::string kShort =
+    " --set input.max_steps=60 --set filter.particles=4 --set MappingApplication.sampleSize=4"
+    " --set output.progress=off --set rbpf.progress=off";
+
+fs::path tempDir(const std::string& name) {
+  const fs::path d =
+      fs::temp_directory_path() / ("dpslam_cmp_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+struct Result {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+Result dpslam(const std::string& args, const fs::path& dir) {
+  const std::string cmd = std::string(DPSLAM_BINARY) + " " + args + " > " +
+                          (dir / "stdout.txt").string() + " 2> " + (dir / "stderr.txt").string();
+  const int status = std::system(cmd.c_str());
+  Result r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = slurp(dir / "stdout.txt");
+  r.err = slurp(dir / "stderr.txt");
+  return r;
+}
+
+double jnum(const dpslam::Json& j, const std::string& path) {
+  const dpslam::Json* v = &j;
+  std::size_t b = 0;
+  while (true) {
+    const auto e = path.find('.', b);
+    v = v->find(path.substr(b, e == std::string::npos ? std::string::npos : e - b));
+    if (!v) return std::nan("");
+    if (e == std::string::npos) return v->asDouble();
+    b = e + 1;
+  }
+}
+
+TEST(Rbpf, RunsMrptOnTheLogAndWritesTrajectoriesWithTheLogsTimestamps) {
+  const fs::path d = tempDir("rbpf");
+  // A standalone rbpf config: the MRPT half that compare writes, run directly.
+  std::string cfg = slurp(kCompare);
+  const fs::path c = d / "rbpf.ini";
+  {
+    // Keep [input], [rbpf], [rbpf_motion] and the MRPT sections.
+    std::ofstream o(c);
+    std::istringstream in(cfg);
+    std::string line;
+    bool keep = false;
+    while (std::getline(in, line)) {
+      if (!line.empty() && line[0] == '[')
+        keep = line == "[input]" || line == "[rbpf]" || line == "[rbpf_motion]" ||
+               line.rfind("[MappingApplication", 0) == 0;
+      if (line.rfind("log =", 0) == 0) line = "log = " + kSource + "/datasets/track/track.rawlog";
+      if (keep) o << line << "\n";
+    }
+    o << "[rbpf]\ninitial_pose = 4.30 0.55 1.5707963267948966\n";
+  }
+  const Result r = dpslam("rbpf " + c.string() +
+                              " --set input.max_steps=60 --set MappingApplication.sampleSize=4"
+                              " --set rbpf.progress=off --out " +
+                              (d / "out").string(),
+                          d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const fs::path o = d / "out";
+  for (const char* f :
+       {"trajectory.tum", "trajectory_filtered.tum", "map.png", "map_path.png", "map.gridmap.gz",
+        "map.pgm", "map.yaml", "stats.csv", "summary.json", "config.ini"})
+    EXPECT_TRUE(fs::exists(o / f)) << f;
+  const auto traj = dpslam::readTum((o / "trajectory.tum").string());
+  const auto filt = dpslam::readTum((o / "trajectory_filtered.tum").string());
+  const auto gt = dpslam::readTum(kGt);
+  ASSERT_EQ(traj.size(), 60u);
+  ASSERT_EQ(filt.size(), 60u);
+  for (std::size_t i = 0; i < 60; ++i) {
+    EXPECT_NEAR(traj[i].t_s, gt[i].t_s, 1e-6);
+    EXPECT_EQ(traj[i].t_s, filt[i].t_s);
+  }
+  EXPECT_NEAR(traj[0].pose.x_m, 4.30, 0.05);  // MRPT started at the configured pose
+  EXPECT_NEAR(traj[0].pose.y_m, 0.55, 0.05);
+  const dpslam::Json s = dpslam::Json::parse(slurp(o / "summary.json"), "summary.json");
+  EXPECT_TRUE(s.find("completed")->asBool());
+  EXPECT_EQ(jnum(s, "particles"), 4);
+  EXPECT_EQ(jnum(s, "steps"), 60);
+  EXPECT_NEAR(jnum(s, "resolution_m"), 0.05, 1e-6);
+  EXPECT_GT(jnum(s, "filter_updates"), 3);
+  EXPECT_EQ(s.find("sonar_observations")->asString(), "one CObservationRange per sonar");
+  // MRPT loads the grid it wrote; the walls were seen.
+  mrpt::maps::COccupancyGridMap2D grid;
+  {
+    mrpt::io::CFileGZInputStream f((o / "map.gridmap.gz").string());
+    auto arch = mrpt::serialization::archiveFrom(f);
+    arch >> grid;
+  }
+  std::size_t occupied = 0;
+  for (unsigned y = 0; y < grid.getSizeY(); ++y)
+    for (unsigned x = 0; x < grid.getSizeX(); ++x) occupied += grid.getCell(x, y) < 0.35f;
+  EXPECT_GT(occupied, 20u);
+  // The same seed gives the same trajectory.
+  const Result r2 = dpslam("rbpf " + c.string() +
+                               " --set input.max_steps=60 --set MappingApplication.sampleSize=4"
+                               " --set rbpf.progress=off --out " +
+                               (d / "out2").string(),
+                           d);
+  ASSERT_EQ(r2.code, 0) << r2.err;
+  EXPECT_EQ(slurp(o / "trajectory.tum"), slurp(d / "out2" / "trajectory.tum"));
+}
+
+TEST(Compare, RunsBothMethodsAndReportsWhatAnIndependentEvaluationFinds) {
+  const fs::path d = tempDir("e2e");
+  const fs::path out = d / "cmp";
+  const Result r = dpslam("compare " + kCompare + kShort + " --out " + out.string(), d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f :
+       {"report.md", "report.html", "compare.json", "maps.png", "error_over_time.png",
+        "dpslam/trajectory.tum", "rbpf/trajectory.tum", "dpslam/config.in.ini",
+        "rbpf/config.in.ini", "dpslam/summary.json", "rbpf/summary.json"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  // Nothing else is left beside the output folder (the temporary one was renamed).
+  std::size_t entries = 0;
+  for (const auto& e : fs::directory_iterator(d)) entries += e.is_directory();
+  EXPECT_EQ(entries, 1u);
+
+  const dpslam::Json j = dpslam::Json::parse(slurp(out / "compare.json"), "compare.json");
+  const auto gt = dpslam::readTumTrajectory(kGt);
+  for (const char* m : {"dpslam", "rbpf"}) {
+    // ATE recomputed here from the method's own trajectory file.
+    const auto est = dpslam::readTumTrajectory((out / m / "trajectory.tum").string());
+    ASSERT_EQ(est.size(), 60u) << m;
+    dpslam::AteOptions ao;
+    const auto ate = dpslam::computeAte(est, gt, ao);
+    EXPECT_EQ(ate.matched, 60u);
+    EXPECT_DOUBLE_EQ(jnum(j, std::string(m) + ".ate_rmse_m"), ate.translation_m.rmse) << m;
+    const auto& last = est.back().pose;
+    EXPECT_NEAR(jnum(j, std::string(m) + ".final_error_m"),
+                std::hypot(last.x_m - gt[59].pose.x_m, last.y_m - gt[59].pose.y_m), 1e-9);
+    // Measured in a child process: real numbers, peak memory at least an idle process's.
+    EXPECT_GT(jnum(j, std::string(m) + ".process_wall_s"), 0);
+    EXPECT_GT(jnum(j, std::string(m) + ".cpu_s"), 0);
+    EXPECT_GE(jnum(j, std::string(m) + ".rusage_max_rss_mb"),
+              0.9 * jnum(j, "idle_process_max_rss_mb"));
+    EXPECT_GT(jnum(j, std::string(m) + ".rusage_max_rss_mb"), 20);
+    EXPECT_NEAR(jnum(j, std::string(m) + ".summary.peak_rss_mb"),
+                jnum(j, std::string(m) + ".rusage_max_rss_mb"),
+                0.5 * jnum(j, std::string(m) + ".rusage_max_rss_mb"));
+    EXPECT_EQ(jnum(j, std::string(m) + ".summary.particles"), 4);
+    EXPECT_GT(jnum(j, std::string(m) + ".map.agreement"), 0.3);
+  }
+  EXPECT_EQ(j.find("dpslam")->find("summary")->find("method"), nullptr);
+  EXPECT_EQ(j.find("rbpf")->find("summary")->find("method")->asString(), "mrpt-rbpf");
+  // Odometry's ATE equals that of the odometry the simulator wrote.
+  const auto odo = dpslam::readTumTrajectory(kSource + "/datasets/track/track.odometry.tum");
+  const std::vector<dpslam::StampedPose> odo60(odo.begin(), odo.begin() + 60);
+  EXPECT_NEAR(jnum(j, "odometry.ate_rmse_m"), dpslam::computeAte(odo60, gt, {}).translation_m.rmse,
+              1e-5);
+
+  const std::string md = slurp(out / "report.md");
+  EXPECT_NE(md.find("| ATE RMSE [m] |"), std::string::npos);
+  EXPECT_NE(md.find("one `CObservationRange` per sonar"), std::string::npos);
+  EXPECT_NE(md.find("![maps of both methods over the ground truth](maps.png)"), std::string::npos);
+  EXPECT_NE(md.find("[MappingApplication]"), std::string::npos);  // the configs used
+  EXPECT_NE(md.find("wait4"), std::string::npos);
+  const std::string html = slurp(out / "report.html");
+  EXPECT_NE(html.find("<img src=\"error_over_time.png\""), std::string::npos);
+  EXPECT_NE(html.find("<table>"), std::string::npos);
+  const cv::Mat maps = cv::imread((out / "maps.png").string());
+  ASSERT_FALSE(maps.empty());
+  EXPECT_GT(maps.cols, maps.rows);  // side by side
+  // The table's first number is DP-SLAM's ATE as compare.json has it.
+  char ate[32];
+  std::snprintf(ate, sizeof ate, "| ATE RMSE [m] | %.3f |", jnum(j, "dpslam.ate_rmse_m"));
+  EXPECT_NE(md.find(ate), std::string::npos) << ate;
+  // Child configs: both read the same log, by absolute path.
+  const std::string log_line = "log = " + kSource + "/datasets/track/track.rawlog";
+  EXPECT_NE(slurp(out / "dpslam/config.in.ini").find(log_line), std::string::npos);
+  EXPECT_NE(slurp(out / "rbpf/config.in.ini").find(log_line), std::string::npos);
+}
+
+TEST(Compare, BadInputIsAOneLineErrorAndLeavesNoOutput) {
+  const fs::path d = tempDir("bad");
+  const auto expectError = [&](const std::string& extra, const std::string& what) {
+    const fs::path out = d / "never";
+    const Result r = dpslam("compare " + kCompare + kShort + extra + " --out " + out.string(), d);
+    EXPECT_EQ(r.code, 1) << extra;
+    EXPECT_NE(r.err.find(what), std::string::npos) << extra << "\n" << r.err;
+    EXPECT_FALSE(fs::exists(out)) << extra;
+    for (const auto& e : fs::directory_iterator(d))
+      EXPECT_EQ(e.path().filename().string().find(".never.partial"), std::string::npos);
+  };
+  expectError(" --set compare.colour=red", "[compare] colour: unknown key");
+  expectError(" --set groundtruth.trajectory=nowhere.tum", "[groundtruth] trajectory");
+  expectError(" --set MappingApplication.sampleSize=0", "sampleSize");
+  expectError(" --set rbpf_motion.model=thesis", "[rbpf_motion] model");
+  expectError(" --set filter.particles=0", "[filter] particles");
+  // The log is missing: validation passes, the first child fails; nothing is written.
+  expectError(" --set input.log=/nonexistent.rawlog", "DP-SLAM failed");
+  const Result h = dpslam("compare --help", d);
+  EXPECT_EQ(h.code, 0);
+  EXPECT_NE(h.out.find("[groundtruth]"), std::string::npos);
+}
+
+}  // namespace

@@ -1,0 +1,245 @@
+// The MRPT side of dpslam compare: log steps into MRPT observations (one CObservationRange per
+// sonar), MRPT's own loader for rbpf-slam configs, MRPT's grid as a GridExport.
+
+#include "app/Rbpf.h"
+#include "app/Config.h"
+#include "app/Plot.h"
+
+#include <mrpt/maps/COccupancyGridMap2D.h>
+#include <mrpt/obs/CActionRobotMovement2D.h>
+#include <mrpt/obs/CObservation2DRangeScan.h>
+#include <mrpt/obs/CObservationRange.h>
+#include <mrpt/poses/CPose3D.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace dpslam {
+namespace {
+
+LogStep sonarStep() {
+  LogStep s;
+  s.timestamp_s = 1700000000.25;
+  s.has_sonar = true;
+  s.sonar.max_range_m = 4.0;
+  s.sonar.min_range_m = 0.0;
+  s.sonar.cone_aperture_rad = 0.4363;
+  for (int i = 0; i < 16; ++i) {
+    SonarBeam b;
+    const double a = i * M_PI / 8;
+    b.sensor_pose = {0.2 * std::cos(a), 0.2 * std::sin(a), a};
+    b.range_m = 1.0 + 0.1 * i;
+    b.no_return = i == 3;  // flagged no echo
+    s.sonar.beams.push_back(b);
+  }
+  s.sonar.beams[5].range_m = 4.0;  // at max range: no return
+  s.sonar.beams[7].range_m = 0.0;  // MRPT's "no echo"
+  return s;
+}
+
+TEST(Rbpf, SonarRingBecomesOneObservationPerSonarWithItsOwnPose) {
+  const LogStep st = sonarStep();
+  const auto sf = toSensoryFrame(st, "sonar", true);
+  ASSERT_EQ(sf.size(), 13u);  // 16 sonars, 3 without an echo left out
+  std::size_t k = 0;
+  for (int i = 0; i < 16; ++i) {
+    if (i == 3 || i == 5 || i == 7) continue;
+    const auto o =
+        std::dynamic_pointer_cast<mrpt::obs::CObservationRange>(sf.getObservationByIndex(k++));
+    ASSERT_TRUE(o);
+    ASSERT_EQ(o->sensedData.size(), 1u);
+    const auto& m = o->sensedData[0];
+    EXPECT_EQ(m.sensorID, i);
+    EXPECT_NEAR(m.sensedDistance, 1.0 + 0.1 * i, 1e-6);
+    EXPECT_NEAR(m.sensorPose.x, st.sonar.beams[static_cast<std::size_t>(i)].sensor_pose.x_m, 1e-9);
+    EXPECT_NEAR(m.sensorPose.y, st.sonar.beams[static_cast<std::size_t>(i)].sensor_pose.y_m, 1e-9);
+    EXPECT_NEAR(std::remainder(m.sensorPose.yaw - i * M_PI / 8, 2 * M_PI), 0, 1e-6);
+    EXPECT_FLOAT_EQ(o->maxSensorDistance, 4.0f);
+    EXPECT_NEAR(o->sensorConeApperture, 0.4363, 1e-6);
+    EXPECT_NEAR(mrpt::Clock::toDouble(o->timestamp), st.timestamp_s, 1e-5);
+  }
+  // Without the split: one observation with the 13 echoes (what MRPT's grid mishandles).
+  const auto ring = toSensoryFrame(st, "sonar", false);
+  ASSERT_EQ(ring.size(), 1u);
+  const auto o =
+      std::dynamic_pointer_cast<mrpt::obs::CObservationRange>(ring.getObservationByIndex(0));
+  ASSERT_TRUE(o);
+  EXPECT_EQ(o->sensedData.size(), 13u);
+}
+
+TEST(Rbpf, TheSplitRingMapsEverySonarWhereTheRingMapsOnlyTheFirst) {
+  // The reason for the split (design notes §3): insert both forms into empty grids and count
+  // the cells each makes occupied.
+  LogStep st = sonarStep();
+  for (auto& b : st.sonar.beams) b.no_return = false, b.range_m = 1.5;
+  const auto occupied = [&](bool split) {
+    mrpt::maps::COccupancyGridMap2D g(-3, 3, -3, 3, 0.05);
+    const auto sf = toSensoryFrame(st, "sonar", split);
+    sf.insertObservationsInto(g, mrpt::poses::CPose3D());
+    std::size_t n = 0, quadrants[4] = {0, 0, 0, 0};
+    for (unsigned y = 0; y < g.getSizeY(); ++y)
+      for (unsigned x = 0; x < g.getSizeX(); ++x)
+        if (g.getCell(x, y) < 0.4f) {
+          ++n;
+          quadrants[(g.idx2x(x) > 0 ? 0 : 1) + (g.idx2y(y) > 0 ? 0 : 2)]++;
+        }
+    std::size_t q = 0;
+    for (auto c : quadrants) q += c > 0;
+    return std::make_pair(n, q);
+  };
+  const auto split = occupied(true), ring = occupied(false);
+  EXPECT_EQ(split.second, 4u);  // walls all around the robot
+  EXPECT_GT(split.first, 3 * ring.first);
+}
+
+TEST(Rbpf, LaserScanIsSymmetricAboutTheSensorAxis) {
+  LogStep s;
+  s.has_laser = true;
+  s.laser.sensor_pose = {0.1, 0, 0};
+  s.laser.angle_min_rad = -M_PI / 2;
+  s.laser.angle_step_rad = M_PI / 180;
+  s.laser.max_range_m = 8;
+  for (int i = 0; i < 181; ++i) {
+    s.laser.ranges_m.push_back(1.0f + 0.01f * static_cast<float>(i));
+    s.laser.valid.push_back(i != 10);
+  }
+  const auto sf = toSensoryFrame(s, "laser", true);
+  ASSERT_EQ(sf.size(), 1u);
+  const auto o =
+      std::dynamic_pointer_cast<mrpt::obs::CObservation2DRangeScan>(sf.getObservationByIndex(0));
+  ASSERT_TRUE(o);
+  ASSERT_EQ(o->getScanSize(), 181u);
+  EXPECT_NEAR(o->aperture, M_PI, 1e-5);
+  EXPECT_NEAR(o->sensorPose.yaw(), 0, 1e-9);
+  EXPECT_NEAR(o->sensorPose.x(), 0.1, 1e-9);
+  EXPECT_FALSE(o->getScanRangeValidity(10));
+  EXPECT_TRUE(o->getScanRangeValidity(11));
+  EXPECT_NEAR(o->getScanRange(180), 2.8f, 1e-6);
+  // An asymmetric scan (0 .. 90 deg): the sensor turns to its middle.
+  s.laser.angle_min_rad = 0;
+  s.laser.ranges_m.resize(91);
+  s.laser.valid.resize(91);
+  const auto o2 = std::dynamic_pointer_cast<mrpt::obs::CObservation2DRangeScan>(
+      toSensoryFrame(s, "laser", true).getObservationByIndex(0));
+  EXPECT_NEAR(o2->sensorPose.yaw(), M_PI / 4, 1e-9);
+  EXPECT_NEAR(o2->aperture, M_PI / 2, 1e-5);
+}
+
+TEST(Rbpf, StockMrptConfigLoadsThroughMrptsOwnLoader) {
+  const std::string stock =
+      "/usr/share/mrpt/config_files/rbpf-slam/gridmapping_optimal_sampling.ini";
+  if (!std::filesystem::exists(stock)) GTEST_SKIP() << "mrpt-apps not installed";
+  std::ifstream in(stock);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const auto o = loadMrptRbpfOptions(ss.str(), "MappingApplication", stock);
+  EXPECT_EQ(mrptParticleCount(o), 25u);
+  EXPECT_NEAR(mrptGridResolution(o), 0.07, 1e-6);
+  EXPECT_EQ(o.PF_options.PF_algorithm, mrpt::bayes::CParticleFilter::pfAuxiliaryPFOptimal);
+  EXPECT_NEAR(o.insertionLinDistance, 1.0, 1e-6);
+  EXPECT_THROW(loadMrptRbpfOptions(ss.str(), "NoSuchSection", stock), UserError);
+  // A key MRPT requires, missing: MRPT's own one-line message, not its stack trace.
+  try {
+    loadMrptRbpfOptions("[MappingApplication]\nsampleSize = 5\n", "MappingApplication", "x.ini");
+    ADD_FAILURE() << "accepted";
+  } catch (const UserError& e) {
+    const std::string w = e.what();
+    EXPECT_EQ(w.find('\n'), std::string::npos) << w;
+    EXPECT_NE(w.find("x.ini [MappingApplication]: MRPT rejects"), std::string::npos) << w;
+  }
+}
+
+TEST(Rbpf, MrptSectionsAndMotionModel) {
+  Config cfg = Config::fromText(
+      "[input]\nlog = x.rawlog\n[rbpf]\nmotion_section = m\nseed = 7\n[m]\nmodel = thrun\n"
+      "alfa1_rot_rot = 0.2\n[Map]\nsampleSize = 3\nPF_algorithm = 0\n"
+      "pfOptimalProposal_mapSelection = 0\nadaptiveSampleSize = 0\nBETA = 0.5\n"
+      "resamplingMethod = 0\ninsertionLinDistance = 1\ninsertionAngDistance_deg = 10\n"
+      "localizeLinDistance = 1\nlocalizeAngDistance_deg = 10\npowFactor = 1\n"
+      "pfAuxFilterOptimal_MaximumSearchSamples = 10\n"
+      "[Map_occupancyGrid_00_creationOpts]\nresolution = 0.1\n[MapOther]\nx = 1\n",
+      "t.ini");
+  EXPECT_EQ(mrptSections(cfg, "Map"),
+            (std::vector<std::string>{"Map", "Map_occupancyGrid_00_creationOpts"}));
+  cfg.applyOverride("rbpf.mrpt_section=Map");
+  cfg.applyOverride("Map.occupancyGrid_count=1");
+  const RbpfSettings s = loadRbpfSettings(cfg, "t.ini");
+  EXPECT_EQ(s.seed, 7u);
+  EXPECT_EQ(s.motion_model, "thrun");
+  EXPECT_EQ(s.motion.modelSelection, mrpt::obs::CActionRobotMovement2D::mmThrun);
+  EXPECT_NEAR(s.motion.thrunModel.alfa1_rot_rot, 0.2, 1e-6);
+  // [MapOther] is not MRPT's: it is an unknown section here.
+  EXPECT_THROW(cfg.requireAllKeysUsed(), UserError);
+  // A DP-SLAM-only odometry model is refused for MRPT, naming the key.
+  Config bad = Config::fromText("[input]\nlog = x\n[rbpf]\n[motion]\nmodel = thesis\n", "b.ini");
+  try {
+    loadRbpfSettings(bad, "b.ini");
+    ADD_FAILURE();
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("b.ini [motion] model"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Rbpf, GridExportKeepsMrptsFrameAndMarksUnobservedCellsUnknown) {
+  mrpt::maps::COccupancyGridMap2D g(-1, 1, -2, 0, 0.1);
+  g.setPos(0.55f, -1.45f, 0.0f);  // occupied (MRPT stores P(free))
+  g.setPos(-0.55f, -0.45f, 1.0f);
+  const GridExport e = exportMrptGrid(g);
+  EXPECT_EQ(e.width, static_cast<int>(g.getSizeX()));
+  EXPECT_NEAR(e.origin_x_m, -1, 1e-6);
+  EXPECT_NEAR(e.origin_y_m, -2, 1e-6);
+  EXPECT_NEAR(e.at(g.x2idx(0.55f), g.y2idx(-1.45f)), 1.0, 1e-2);
+  EXPECT_NEAR(e.at(g.x2idx(-0.55f), g.y2idx(-0.45f)), 0.0, 1e-2);
+  EXPECT_LT(e.at(0, 0), 0);  // never observed
+}
+
+TEST(Plot, NiceRanges) {
+  NiceRange r = niceRange(0, 15, 3);
+  EXPECT_DOUBLE_EQ(r.min, 0);
+  EXPECT_DOUBLE_EQ(r.max, 15);
+  EXPECT_DOUBLE_EQ(r.step, 5);
+  r = niceRange(0, 0.32, 4);
+  EXPECT_DOUBLE_EQ(r.step, 0.1);
+  EXPECT_DOUBLE_EQ(r.max, 0.4);
+  r = niceRange(50, 1000, 5);
+  EXPECT_DOUBLE_EQ(r.step, 200);
+  EXPECT_DOUBLE_EQ(r.min, 0);
+  EXPECT_DOUBLE_EQ(r.max, 1000);
+  r = niceRange(3, 3, 5);  // a single value gets a range around it
+  EXPECT_LT(r.min, 3);
+  EXPECT_GT(r.max, 3);
+}
+
+TEST(Plot, EverySeriesIsDrawnInItsColour) {
+  PlotSpec ps;
+  ps.title = "t";
+  ps.x_label = "x";
+  ps.y_label = "y";
+  ps.series.push_back({"a", {0, 1, 2, 3}, {0, 1, 2, 3}, cv::Scalar(0, 0, 255)});
+  ps.series.push_back({"b", {0, 1, 2, 3}, {3, 2, 1, 0}, cv::Scalar(255, 0, 0)});
+  ps.series.push_back({"empty", {0}, {std::nan("")}, cv::Scalar(0, 255, 0)});
+  const cv::Mat img = renderPlot(ps);
+  ASSERT_EQ(img.cols, ps.width);
+  ASSERT_EQ(img.rows, ps.height);
+  std::size_t red = 0, blue = 0, green = 0;
+  for (int r = 0; r < img.rows; ++r)
+    for (int c = 0; c < img.cols; ++c) {
+      const auto v = img.at<cv::Vec3b>(r, c);
+      red += v == cv::Vec3b(0, 0, 255);
+      blue += v == cv::Vec3b(255, 0, 0);
+      green += v == cv::Vec3b(0, 255, 0);
+    }
+  EXPECT_GT(red, 200u);
+  EXPECT_GT(blue, 200u);
+  EXPECT_EQ(green, 0u);  // no finite point: not drawn, no legend entry
+  PlotSpec none;
+  none.series.push_back({"n", {1}, {std::nan("")}, cv::Scalar(0, 0, 0)});
+  EXPECT_THROW(renderPlot(none), UserError);
+}
+
+}  // namespace
+}  // namespace dpslam
