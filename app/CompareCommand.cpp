@@ -396,6 +396,12 @@ int compareCommand(const Args& args) {
         (gt_final ? ", reference final pose a green cross" : "") +
         "; the method's path in colour.");
     rep.image("maps.png", "maps of both methods over the ground truth");
+    if (d.metrics.has_map_score)
+      rep.paragraph(
+          "Map scores read each method's `map.png` as `dpslam eval --map` does: a cell is "
+          "occupied where P(occupied) > 0.61 (grey < 100), free where P(occupied) < 0.22 (grey "
+          "> 200), unknown in between; every ground-truth cell is compared with the estimated "
+          "cell at its centre.");
     rep.heading("Error over time");
     if (have_error_plot)
       rep.image("error_over_time.png", "translation error against time");
