@@ -22,6 +22,9 @@ const CommandEntry kCommands[] = {
     {"simulate", dpslam::simulateCommand,
      "drive the simulated robot through a world and write a rawlog with ground truth"},
     {"eval", dpslam::evalCommand, "score a trajectory or a map against ground truth"},
+    {"rbpf", dpslam::rbpfCommand, "MRPT's stock RBPF-SLAM on a log (compare's baseline)"},
+    {"compare", dpslam::compareCommand, "DP-SLAM vs MRPT RBPF on one log: report.md/html"},
+    {"batch", dpslam::batchCommand, "run an experiment grid in parallel; results.csv, summary.md"},
 };
 
 void printHelp() {
