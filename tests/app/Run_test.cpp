@@ -218,6 +218,80 @@ TEST(Run, MrptRawlogLoop5AndCarmenRunToTheEnd) {
   fs::remove_all(out);
 }
 
+double ateRmse(const fs::path& traj, const std::string& gt_path) {
+  dpslam::AteOptions o;
+  o.tolerance_s = 1e-3;
+  const auto gt = dpslam::readTum(gt_path);
+  const auto r = dpslam::computeAte(dpslam::readTum(traj.string()), gt, o);
+  EXPECT_EQ(r.matched, gt.size()) << traj;
+  return r.translation_m.rmse;
+}
+
+const std::string kOffice = kSource + "/config/office.ini";
+const std::string kOfficeGt = kSource + "/datasets/office/office.groundtruth.tum";
+
+TEST(RunSlow, OfficeLaserFlatAndHierarchicalAgainstDeadReckoning) {
+  // The whole office loop (2237 steps, 75.7 m) with config/office.ini's laser setting.
+  // Measured (seed 1): dead reckoning ATE RMSE 3.107 m; flat, 40 particles: 0.414 m;
+  // hierarchical, 20 low-level + 20 high-level particles (the same budget of 40): see below.
+  const fs::path flat = tempDir("office_flat"), hier = tempDir("office_hier");
+  const Result a = run(kOffice + " --set output.progress=off --out " + flat.string(), flat);
+  ASSERT_EQ(a.code, 0) << a.err;
+  const Result b = run(kOffice +
+                           " --set filter.mode=hierarchical --set filter.particles=20"
+                           " --set hierarchy.particles=20 --set output.progress=off --out " +
+                           hier.string(),
+                       hier);
+  ASSERT_EQ(b.code, 0) << b.err;
+  const double dr = ateRmse(kSource + "/datasets/office/office.odometry.tum", kOfficeGt);
+  const double e_flat = ateRmse(flat / "trajectory.tum", kOfficeGt);
+  const double e_hier = ateRmse(hier / "trajectory.tum", kOfficeGt);
+  EXPECT_NEAR(dr, 3.107, 0.01);
+  EXPECT_LT(e_flat, dr / 4) << "flat " << e_flat;  // several times smaller
+  EXPECT_LT(e_hier, dr / 4) << "hierarchical " << e_hier;
+  EXPECT_LE(e_hier, 1.1 * e_flat) << "hierarchical " << e_hier << " vs flat " << e_flat;
+  // The hierarchical run's stats name both levels; its summary says which mode ran.
+  const std::string stats = slurp(hier / "stats.csv");
+  EXPECT_NE(stats.find(",low\n"), std::string::npos);
+  EXPECT_NE(stats.find(",high\n"), std::string::npos);
+  EXPECT_NE(slurp(hier / "summary.json").find("\"mode\": \"hierarchical\""), std::string::npos);
+  for (const auto& d : {flat, hier}) fs::remove_all(d);
+}
+
+TEST(Run, HierarchicalSameSeedSameResultForAnyThreadCount) {
+  // The high level runs on its own thread while the low level goes on: results must not
+  // depend on timing or on the number of weighting threads.
+  const fs::path a = tempDir("hier_a"), b = tempDir("hier_b");
+  const std::string args = kOffice +
+                           " --set filter.mode=hierarchical --set input.max_steps=130"
+                           " --set filter.particles=8 --set hierarchy.particles=8"
+                           " --set hierarchy.segment_steps=25 --set output.progress=off";
+  ASSERT_EQ(run(args + " --set filter.threads=1 --out " + a.string(), a).code, 0);
+  ASSERT_EQ(run(args + " --set filter.threads=2 --out " + b.string(), b).code, 0);
+  EXPECT_EQ(slurp(a / "trajectory.tum"), slurp(b / "trajectory.tum"));
+  EXPECT_EQ(slurp(a / "trajectory_filtered.tum"), slurp(b / "trajectory_filtered.tum"));
+  EXPECT_EQ(slurp(a / "map.pgm"), slurp(b / "map.pgm"));
+  // 130 steps in segments of 25: 6 segments, the last one 5 steps; one pose per step.
+  EXPECT_EQ(dpslam::readTum((a / "trajectory.tum").string()).size(), 130u);
+  EXPECT_NE(slurp(a / "summary.json").find("\"segments\": 6"), std::string::npos);
+  for (const auto& d : {a, b}) fs::remove_all(d);
+}
+
+TEST(RunSlow, Loop5HierarchicalRunsToTheEnd) {
+  const fs::path out = tempDir("loop5_hier");
+  const Result r = run(kSource +
+                           "/config/loop5.ini --set filter.mode=hierarchical"
+                           " --set filter.particles=10 --set hierarchy.particles=10"
+                           " --set sensor.beam_stride=6 --set output.progress=off --out " +
+                           out.string(),
+                       out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(dpslam::readTum((out / "trajectory.tum").string()).size(), 551u);
+  EXPECT_EQ(dpslam::readTum((out / "trajectory_filtered.tum").string()).size(), 551u);
+  EXPECT_NE(slurp(out / "summary.json").find("\"segments\": 14"), std::string::npos);
+  fs::remove_all(out);
+}
+
 TEST(Run, BadInputIsAOneLineErrorWithoutOutputs) {
   const fs::path dir = tempDir("bad");
   const fs::path out = dir / "out";
@@ -238,6 +312,9 @@ TEST(Run, BadInputIsAOneLineErrorWithoutOutputs) {
   check(kDefault + " --set input.log=/nonexistent.rawlog", "/nonexistent.rawlog");
   check(kDefault + " --set input.sensor=laser", "no laser data");
   check(kDefault + " --bogus", "unknown option");
+  check(kDefault + " --set filter.mode=layered", "[filter] mode");
+  check(kDefault + " --set hierarchy.segment_steps=0", "[hierarchy] segment_steps");
+  check(kDefault + " --set high_sensor.sigma_m=-2", "[high_sensor] sigma_m");
   // A corrupt log: garbage bytes.
   const fs::path junk = dir / "junk.log";
   std::ofstream(junk) << "Odometry 1 2\nLaser 3 1 2\n";
