@@ -3,6 +3,8 @@
 
 #include "app/EvalIO.h"
 #include "app/EvalMetrics.h"
+#include "app/LogReader.h"
+#include "app/LoopClosure.h"
 #include "app/TrajectoryIO.h"
 
 #include <mrpt/io/CFileGZInputStream.h>
@@ -290,6 +292,58 @@ TEST(RunSlow, Loop5HierarchicalRunsToTheEnd) {
   EXPECT_EQ(dpslam::readTum((out / "trajectory_filtered.tum").string()).size(), 551u);
   EXPECT_NE(slurp(out / "summary.json").find("\"segments\": 14"), std::string::npos);
   fs::remove_all(out);
+}
+
+TEST(RunSlow, Loop5RunsToTheEndAndClosesTheLoop) {
+  // loop5.log has no ground truth; it ends where it started. The check: the laser endpoints of
+  // the last 25 steps, placed along a trajectory, should land within one 5 cm cell of the
+  // endpoints of the first 50 steps placed along the same trajectory (app/LoopClosure.h).
+  // Dead reckoning's heading drift puts them elsewhere; a trajectory that closed the loop
+  // puts them back. Measured with config/loop5.ini (60 particles): see the asserts.
+  const fs::path out = tempDir("loop5");
+  const Result r =
+      run(kSource + "/config/loop5.ini --set output.progress=off --out " + out.string(), out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const dpslam::Log log =
+      dpslam::readLog(kSource + "/datasets/loop5/loop5.log", "dpslam", dpslam::LogReadOptions{});
+  const auto est = dpslam::readTum((out / "trajectory.tum").string());
+  ASSERT_EQ(est.size(), log.steps.size());
+  std::vector<dpmap::Pose2> slam, odom;
+  for (const auto& p : est) slam.push_back(p.pose);
+  for (const auto& st : log.steps) odom.push_back(st.odometry);  // the run's frame: odometry
+  const auto check = [&](const std::vector<dpmap::Pose2>& poses) {
+    return dpslam::scanAgreement(log, poses, 0, 50, 526, 551, 7.95, 0.05, 1);
+  };
+  const auto a_slam = check(slam), a_odom = check(odom);
+  EXPECT_GT(a_slam.endpoints, 3000u);
+  EXPECT_NEAR(a_odom.fraction(), 0.254, 0.01);
+  EXPECT_GT(a_slam.fraction(), a_odom.fraction() + 0.08)
+      << "slam " << a_slam.fraction() << " odometry " << a_odom.fraction();
+  fs::remove_all(out);
+}
+
+TEST(LoopClosure, ScanAgreementByHand) {
+  // Two steps, each one beam straight ahead hitting 2 m away. Same pose: the endpoint agrees;
+  // the second pose 0.3 m to the side: it does not (0.3 m > one 5 cm cell).
+  dpslam::Log log;
+  dpslam::LogStep st;
+  st.has_laser = true;
+  st.laser.angle_min_rad = 0;
+  st.laser.angle_step_rad = 0.01;
+  st.laser.max_range_m = 8;
+  st.laser.ranges_m = {2.0f};
+  st.laser.valid = {true};
+  log.steps = {st, st};
+  EXPECT_EQ(
+      dpslam::scanAgreement(log, {{0, 0, 0}, {0, 0, 0}}, 0, 1, 1, 2, 7.95, 0.05, 1).fraction(),
+      1.0);
+  EXPECT_EQ(
+      dpslam::scanAgreement(log, {{0, 0, 0}, {0, 0.3, 0}}, 0, 1, 1, 2, 7.95, 0.05, 1).agreeing, 0u);
+  EXPECT_EQ(
+      dpslam::scanAgreement(log, {{0, 0, 0}, {0, 0.03, 0}}, 0, 1, 1, 2, 7.95, 0.05, 1).agreeing,
+      1u);  // within the one-cell radius
+  EXPECT_THROW(dpslam::scanAgreement(log, {{0, 0, 0}}, 0, 1, 1, 2, 7.95, 0.05, 1),
+               dpmap::InvalidArgument);
 }
 
 TEST(Run, BadInputIsAOneLineErrorWithoutOutputs) {
