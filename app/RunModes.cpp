@@ -146,7 +146,13 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
       models.push_back(scan.beams.empty() ? nullptr : make_sensor(scan, true));
       ptrs.push_back(models.back().get());
     }
-    const dpmap::StepStats st = high.processSegment(d.summary, ptrs, s.scan_stride, high_rng);
+    dpmap::HighLevelOptions ho;
+    ho.scan_stride = s.scan_stride;
+    if (k > 0) {  // the first segment starts at the known initial pose
+      ho.start_sigma_xy_m = s.high_start_sigma_xy_m;
+      ho.start_sigma_theta_rad = s.high_start_sigma_theta_rad;
+    }
+    const dpmap::StepStats st = high.processSegment(d.summary, ptrs, ho, high_rng);
     const auto& hp = high.filter().particles();
     high_best_end[k] = hp[high.filter().bestParticle()].pose;
     high_resampled += st.resampled ? 1 : 0;
@@ -184,14 +190,15 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
   // low-level path it drew (the PathPoint's tag), composed onto the previous segment's end.
   const auto& hpf = high.filter();
   const std::size_t best = hpf.bestParticle();
-  dpmap::Pose2 seg_start = start;
   for (const auto& pp : hpf.path(best)) {
     if (pp.generation < 1 || pp.generation > segments) continue;
     const SegmentData& d = segs[pp.generation - 1];
-    const auto poses = dpmap::composeSegment(seg_start, d.summary.paths.at(pp.tag));
+    const dpmap::SegmentPath& sp = d.summary.paths.at(pp.tag);
+    // The segment's (possibly perturbed) start, recovered from the node's end pose.
+    const auto poses =
+        dpmap::composeSegment(dpmap::HighLevelFilter<Cell>::startOf(pp.pose, sp), sp);
     for (std::size_t i = 0; i < poses.size(); ++i)
       out.smoothed.push_back({log.steps[d.first + i].timestamp_s, poses[i]});
-    seg_start = pp.pose;
   }
   // The filtered estimate: the best high-level pose at the segment's start composed with the
   // low level's best pose at the step.

@@ -96,6 +96,9 @@ RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
   s.segment_steps =
       static_cast<std::size_t>(cfg.getInt("hierarchy", "segment_steps", 40, 1, 1000000));
   s.scan_stride = static_cast<std::size_t>(cfg.getInt("hierarchy", "scan_stride", 1, 1, 1000000));
+  s.high_start_sigma_xy_m = cfg.getDouble("hierarchy", "start_sigma_xy_m", 0.05, 0, 100);
+  s.high_start_sigma_theta_rad =
+      cfg.getDouble("hierarchy", "start_sigma_theta_rad", 0.0175, 0, 3.2);
   s.high_filter = s.filter;
   s.high_filter.particles = static_cast<std::size_t>(
       cfg.getInt("hierarchy", "particles", static_cast<long>(s.filter.particles), 1, 10000000));

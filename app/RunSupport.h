@@ -45,6 +45,8 @@ struct RunSettings {
   // [hierarchy] and [high_sensor]: the high level of hierarchical mode
   std::size_t segment_steps = 40;
   std::size_t scan_stride = 1;
+  double high_start_sigma_xy_m = 0.05;
+  double high_start_sigma_theta_rad = 0.0175;
   dpmap::FilterOptions high_filter;
   SensorSettings high_sensor_opts;
   // [output]

@@ -13,7 +13,9 @@
 #include "dpmap/Models.h"
 #include "dpmap/ParticleFilter.h"
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 #include <cstddef>
 #include <vector>
 
@@ -60,7 +62,24 @@ SegmentSummary summarizeSegment(const ParticleFilter<Cell>& low, std::size_t ste
   return s;
 }
 
-/// The high level: a DP-SLAM filter whose generations are segments.
+/// How the high level proposes and scores a segment.
+struct HighLevelOptions {
+  std::size_t scan_stride = 1;    ///< score and insert every n-th scan of a segment
+  double start_sigma_xy_m = 0;    ///< std of a perturbation of the segment's start position
+  double start_sigma_theta_rad = 0;  ///< ... and of its start heading
+  void validate() const {
+    if (scan_stride == 0) throw InvalidArgument("HighLevelFilter: scan_stride must be >= 1");
+    if (!(start_sigma_xy_m >= 0) || !(start_sigma_theta_rad >= 0) ||
+        !std::isfinite(start_sigma_xy_m) || !std::isfinite(start_sigma_theta_rad))
+      throw InvalidArgument("HighLevelFilter: start sigmas must be finite and >= 0");
+  }
+};
+
+/// The high level: a DP-SLAM filter whose generations are segments. A proposal draws one of
+/// the segment's low-level paths and places it at the particle's pose, optionally perturbed
+/// (the segment's start is uncertain with respect to the high level's map: without the
+/// perturbation the high level could only choose among the low level's paths, never correct
+/// the drift they share).
 template <class Cell>
 class HighLevelFilter {
  public:
@@ -74,10 +93,18 @@ class HighLevelFilter {
   StepStats processSegment(const SegmentSummary& seg,
                            const std::vector<const SensorModel<Cell>*>& scans,
                            std::size_t scan_stride, Rng& rng) {
+    HighLevelOptions o;
+    o.scan_stride = scan_stride;
+    return processSegment(seg, scans, o, rng);
+  }
+  StepStats processSegment(const SegmentSummary& seg,
+                           const std::vector<const SensorModel<Cell>*>& scans,
+                           const HighLevelOptions& o, Rng& rng) {
+    o.validate();
+    const std::size_t scan_stride = o.scan_stride;
     const std::size_t L = seg.steps();
     if (L == 0 || scans.size() != L)
       throw InvalidArgument("HighLevelFilter: the segment's scans and paths disagree");
-    if (scan_stride == 0) throw InvalidArgument("HighLevelFilter: scan_stride must be >= 1");
     for (const auto& p : seg.paths)
       if (p.poses.size() != L) throw InvalidArgument("HighLevelFilter: ragged segment paths");
     // Cumulative weights of the paths, for sampling one by inverse CDF.
@@ -99,24 +126,39 @@ class HighLevelFilter {
                                                    cdf_.begin());
           if (j >= cdf_.size()) j = cdf_.size() - 1;
           tag = j;
-          return from.compose(seg.paths[j].poses.back());
+          Pose2 start = from;
+          if (o.start_sigma_xy_m > 0 || o.start_sigma_theta_rad > 0) {
+            std::normal_distribution<double> n(0.0, 1.0);
+            const double dx = o.start_sigma_xy_m * n(r), dy = o.start_sigma_xy_m * n(r);
+            const double dth = o.start_sigma_theta_rad * n(r);
+            start = {from.x_m + dx, from.y_m + dy, wrapAngle(from.theta_rad + dth)};
+          }
+          return start.compose(seg.paths[j].poses.back());
         },
-        [&](const Pose2& from, const Pose2&, uint64_t tag, const MapView<Cell>& map) {
+        [&](const Pose2&, const Pose2& pose, uint64_t tag, const MapView<Cell>& map) {
           double ll = 0;
           const SegmentPath& path = seg.paths[tag];
+          const Pose2 start = startOf(pose, path);
           for (std::size_t k = 0; k < L; ++k)
-            if (scored(k)) ll += scans[k]->logLikelihood(from.compose(path.poses[k]), map);
+            if (scored(k)) ll += scans[k]->logLikelihood(start.compose(path.poses[k]), map);
           return ll;
         },
-        [&](const Pose2& from, const Pose2&, uint64_t tag, MapUpdate<Cell>& update) {
+        [&](const Pose2&, const Pose2& pose, uint64_t tag, MapUpdate<Cell>& update) {
           const SegmentPath& path = seg.paths[tag];
+          const Pose2 start = startOf(pose, path);
           for (std::size_t k = 0; k < L; ++k)
-            if (scored(k)) scans[k]->insert(from.compose(path.poses[k]), update);
+            if (scored(k)) scans[k]->insert(start.compose(path.poses[k]), update);
         },
         deltas, rng);
   }
 
   const ParticleFilter<Cell>& filter() const { return pf_; }
+
+  /// The (perturbed) start pose of a proposal: its end pose composed with the inverse of the
+  /// path's last relative pose.
+  static Pose2 startOf(const Pose2& end, const SegmentPath& path) {
+    return end.compose(path.poses.back().between(Pose2{0, 0, 0}));
+  }
 
  private:
   ParticleFilter<Cell> pf_;
