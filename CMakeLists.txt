@@ -11,6 +11,9 @@ endif()
 option(DPSLAM_WERROR "Treat compiler warnings as errors" OFF)
 option(DPSLAM_BUILD_TESTS "Build the test suite" ON)
 option(DPSLAM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+set(DPSLAM_SANITIZE "" CACHE STRING
+    "Sanitizers for every target, e.g. address,undefined (empty: none); see .ci/run")
+option(DPSLAM_BUILD_FUZZERS "Build the libFuzzer targets of tests/fuzz (needs clang)" OFF)
 
 # Warnings are attached per target through this interface library (no global flags).
 add_library(dpslam_warnings INTERFACE)
@@ -18,6 +21,23 @@ target_compile_options(dpslam_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshad
                                                  -Wnon-virtual-dtor -Wconversion-null)
 if(DPSLAM_WERROR)
   target_compile_options(dpslam_warnings INTERFACE -Werror)
+endif()
+
+if(DPSLAM_SANITIZE)
+  # Every report is fatal (no recovery), and stacks are readable.
+  add_compile_options(-fsanitize=${DPSLAM_SANITIZE} -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=${DPSLAM_SANITIZE})
+  if(DPSLAM_SANITIZE MATCHES "undefined")
+    # Not in GCC's "undefined" group: a double out of the range of float/int is UB.
+    add_compile_options(-fsanitize=float-cast-overflow)
+    add_link_options(-fsanitize=float-cast-overflow)
+  endif()
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # GCC's sanitizer instrumentation defeats its flow analysis: -Wmaybe-uninitialized then
+    # fires inside libstdc++ (<regex>, std::function), see GCC's -fsanitize=address docs.
+    add_compile_options(-Wno-maybe-uninitialized)
+  endif()
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
