@@ -173,6 +173,7 @@ class CarmenParser {
     step.odometry = odom;
     step.timestamp_s = number(f, n + 8, "ipc_timestamp");
     steps_.push_back(std::move(step));
+    logio::checkMemory(path_, steps_.size(), opt_);
   }
 
   // ROBOTLASER1 laser_type start_angle fov angular_res max_range accuracy remission_mode
@@ -205,6 +206,7 @@ class CarmenParser {
     step.odometry = robot;
     step.timestamp_s = number(f, k + 11, "ipc_timestamp");
     steps_.push_back(std::move(step));
+    logio::checkMemory(path_, steps_.size(), opt_);
   }
 
   dpmap::Pose2 interpolate(double t) const {

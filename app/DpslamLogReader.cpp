@@ -75,6 +75,7 @@ Log readDpslamLog(const std::string& path, const LogReadOptions& options) {
         if (!ok) ++log.stats.max_range_readings;
       }
       log.steps.push_back(std::move(step));
+      logio::checkMemory(path, log.steps.size(), options);
       odometry_used = true;
       if (options.max_steps > 0 && log.steps.size() >= options.max_steps) break;
     } else {

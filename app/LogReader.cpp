@@ -5,6 +5,7 @@
 #include "app/DpslamLogReader.h"
 #include "app/FileUtil.h"
 #include "app/RawlogReader.h"
+#include "app/RunSupport.h"
 
 #include <cctype>
 #include <charconv>
@@ -38,6 +39,17 @@ bool parseNumber(std::string_view s, double& out) {
 
 std::string where(const std::string& path, std::size_t line) {
   return path + ":" + std::to_string(line) + ": ";
+}
+
+void checkMemory(const std::string& path, std::size_t steps, const LogReadOptions& options) {
+  if (options.max_memory_mb <= 0 || steps % 4096 != 0) return;
+  const double mb = residentMegabytes();
+  if (mb > options.max_memory_mb)
+    throw UserError(path + ": after " + std::to_string(steps) + " steps the log takes " +
+                    std::to_string(static_cast<long>(mb)) +
+                    " MB of memory, more than [limits] max_memory_mb = " +
+                    std::to_string(static_cast<long>(options.max_memory_mb)) +
+                    " MB; read less of it with [input] max_steps");
 }
 
 }  // namespace logio

@@ -28,6 +28,9 @@ struct LogReadOptions {
   double dpslam_max_range_m = 7.95;
   /// DP-SLAM 0.1.1 logs carry no timestamps: step i gets timestamp i * this period (s).
   double dpslam_period_s = 0.1;
+  /// If > 0: reading stops with a UserError once the process's resident memory exceeds this
+  /// (MB), instead of the log filling the machine's memory ([limits] max_memory_mb).
+  double max_memory_mb = 0;
 };
 
 /// The formats readLog understands, as named in configs and in Log::format.
@@ -55,5 +58,8 @@ void splitFields(std::string_view line, std::vector<std::string_view>& out);
 bool parseNumber(std::string_view s, double& out);
 /// "PATH:LINE: " prefix for errors.
 std::string where(const std::string& path, std::size_t line);
+/// Called by the readers for every step they add: every 4096 steps, throws UserError naming
+/// `path` if the resident memory exceeds options.max_memory_mb.
+void checkMemory(const std::string& path, std::size_t steps, const LogReadOptions& options);
 
 }  // namespace dpslam::logio

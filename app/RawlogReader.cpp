@@ -169,6 +169,7 @@ class RawlogParser {
       if (step.has_laser || step.has_sonar) {
         step.odometry = odometry_;
         steps_.push_back(std::move(step));
+        logio::checkMemory(path_, steps_.size(), opt_);
       } else {
         ++stats_.empty_frames;  // its odometry increment is already folded into odometry_
       }
@@ -206,6 +207,7 @@ class RawlogParser {
       step.timestamp_s = t;
       step.odometry = odometry_;
       steps_.push_back(std::move(step));
+      logio::checkMemory(path_, steps_.size(), opt_);
       last_obs_was_range_ = true;
     } else {
       ++stats_.skipped_entries;

@@ -1,6 +1,7 @@
 #include "app/RunSupport.h"
 
 #include "app/LogReader.h"
+#include "app/SimulateConfig.h"
 
 #include <unistd.h>
 #include <cstdio>
@@ -76,7 +77,37 @@ RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
   s.export_resolution_m = cfg.getDouble("output", "export_resolution_m", 0, 0, 100);
   s.octomap_height_m = cfg.getDouble("output", "octomap_height_m", 0.5, 0.001, 100);
   s.progress = cfg.getChoice("output", "progress", "auto", {"auto", "bar", "lines", "off"});
+  s.limits = loadRunLimits(cfg);
   return s;
+}
+
+RunSetup validateRunConfig(Config& cfg, const std::string& config_path) {
+  RunSetup r;
+  r.settings = loadRunSettings(cfg, config_path);
+  r.motion = loadMotionModel(cfg, "motion");
+  cfg.requireAllKeysUsed();
+  RunSettings& s = r.settings;
+  try {
+    s.filter.validate();
+    // The sensor models check their options on construction.
+    const models::RangeScanData empty;
+    if (s.sensor_model == "thesis-binary")
+      models::ThesisBinarySonarModel(s.thesis, empty);
+    else
+      models::PenetrationModel(s.penetration, empty);
+  } catch (const dpmap::InvalidArgument& e) {
+    throw UserError(cfg.origin() + ": " + e.what());
+  }
+  if (!s.initial_pose_from_odometry) {
+    // The grid's cell indices are int32: the start must be well inside that range.
+    const double reach = 2e9 * s.resolution_m;
+    if (!(std::abs(s.initial_pose.x_m) < reach && std::abs(s.initial_pose.y_m) < reach))
+      throw UserError(cfg.where("filter", "initial_pose") +
+                      ": the position is too far from the origin for the map's cell indices "
+                      "at this resolution");
+  }
+  checkFilterMemory(s.filter, s.limits, cfg.where("filter", "particles"));
+  return r;
 }
 
 void resolveSensor(RunSettings& s, const Log& log) {
@@ -95,13 +126,21 @@ void resolveSensor(RunSettings& s, const Log& log) {
 
 models::RangeScanData toScan(const LogStep& step, const RunSettings& s, RunCounters& counters) {
   models::RangeScanData scan;
+  const double cap = s.limits.max_range_m;
+  // A reading the log calls valid but that lies beyond the cap is no return, counted apart.
+  const auto beyond = [&](double r, bool no_return) {
+    const bool b = !no_return && !(r < cap);
+    counters.beyond_range_limit += b;
+    return b;
+  };
   if (s.sensor == "sonar") {
     if (!step.has_sonar) return scan;
-    scan.max_range_m = step.sonar.max_range_m;
+    scan.max_range_m = std::min(step.sonar.max_range_m, cap);
     scan.cone_aperture_rad = step.sonar.cone_aperture_rad;
     for (const auto& b : step.sonar.beams) {
-      const bool no_return = b.no_return || !(b.range_m > step.sonar.min_range_m) ||
-                             b.range_m >= step.sonar.max_range_m;
+      bool no_return = b.no_return || !(b.range_m > step.sonar.min_range_m) ||
+                       b.range_m >= step.sonar.max_range_m;
+      no_return = beyond(b.range_m, no_return) || no_return;
       scan.beams.push_back({b.sensor_pose, b.range_m, no_return});
       ++counters.beams;
       counters.no_return_beams += no_return;
@@ -109,10 +148,11 @@ models::RangeScanData toScan(const LogStep& step, const RunSettings& s, RunCount
   } else {
     if (!step.has_laser) return scan;
     const LaserScan& l = step.laser;
-    scan.max_range_m = l.max_range_m;
+    scan.max_range_m = std::min(l.max_range_m, cap);
     for (std::size_t i = 0; i < l.ranges_m.size(); ++i) {
       const double a = l.angle_min_rad + static_cast<double>(i) * l.angle_step_rad;
-      const bool no_return = !l.valid[i] || !(l.ranges_m[i] > 0) || l.ranges_m[i] >= l.max_range_m;
+      bool no_return = !l.valid[i] || !(l.ranges_m[i] > 0) || l.ranges_m[i] >= l.max_range_m;
+      no_return = beyond(l.ranges_m[i], no_return) || no_return;
       scan.beams.push_back({l.sensor_pose.compose({0, 0, a}), l.ranges_m[i], no_return});
       ++counters.beams;
       counters.no_return_beams += no_return;

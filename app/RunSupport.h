@@ -5,6 +5,7 @@
 #include "app/Config.h"
 #include "app/Log.h"
 #include "app/MapWriters.h"
+#include "app/RunLimits.h"
 #include "dpmap/DPMap.h"
 #include "dpmap/ParticleFilter.h"
 #include "models/SensorModels.h"
@@ -14,6 +15,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 
 namespace dpslam {
@@ -41,10 +43,23 @@ struct RunSettings {
   double export_resolution_m = 0;  ///< 0: export at the map's resolution
   double octomap_height_m = 0.5;
   std::string progress = "auto";  ///< auto | bar | lines | off
+  // [limits]
+  RunLimits limits;
 };
 
-/// Reads [input], [filter], [sensor] and [output] (not [motion]); errors name the key.
+/// Reads [input], [filter], [sensor], [output] and [limits] (not [motion]); errors name the
+/// key.
 RunSettings loadRunSettings(Config& cfg, const std::string& config_path);
+
+/// Everything `dpslam run` checks in a config before reading the log: the settings, the
+/// motion model ([motion]), no unknown key, and that the settings build a filter and sensor
+/// model (resolution, initial pose inside the grid's range, memory of the particle arrays).
+/// Throws UserError naming file, section and key. The fuzz target of configs calls this too.
+struct RunSetup {
+  RunSettings settings;
+  std::unique_ptr<dpmap::MotionModel> motion;
+};
+RunSetup validateRunConfig(Config& cfg, const std::string& config_path);
 
 /// Resolves sensor = auto from the log's content and checks the log has the chosen data and
 /// that the sensor model fits it (thesis-binary needs sonar). Throws UserError.
@@ -54,9 +69,11 @@ struct RunCounters {
   std::size_t beams = 0;
   std::size_t no_return_beams = 0;
   std::size_t resampled = 0;
+  std::size_t beyond_range_limit = 0;  ///< readings beyond [limits] max_range_m: no return
 };
 
-/// The step's readings for the sensor model, in the robot frame.
+/// The step's readings for the sensor model, in the robot frame. The maximum range is the
+/// log's, capped at [limits] max_range_m; readings at or beyond it are "no return".
 models::RangeScanData toScan(const LogStep& step, const RunSettings& s, RunCounters& counters);
 
 /// Resident set size now / at its peak (MB, from /proc/self/status).

@@ -1,0 +1,152 @@
+#pragma once
+/// The bounds `dpslam run` keeps to, so that an absurd input (a billion-metre reading, a robot
+/// that teleports kilometres, a map larger than the machine's memory) is refused with a clear
+/// message, or handled within the configured bounds, instead of hanging or being killed for
+/// lack of memory. Configured in the [limits] section (config/default.ini documents the keys).
+
+#include "app/Config.h"
+#include "app/Log.h"
+#include "dpmap/Models.h"
+#include "dpmap/ParticleFilter.h"
+#include "models/SensorModels.h"
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace dpslam {
+
+struct RunLimits {
+  /// Readings beyond this range (m) are treated as "no return" (counted in summary.json),
+  /// whatever maximum range the log declares: a ray is never traced further.
+  double max_range_m = 200;
+  /// An odometry change between two consecutive steps longer than this (m) is refused as a
+  /// teleport before the run starts (0: not checked).
+  double max_odometry_jump_m = 100;
+  /// The map's bounding box may cover at most this many cells (map resolution). A step that
+  /// would grow it further stops the run, keeping what was completed.
+  int64_t max_map_cells = 100'000'000;
+  /// The run stops (keeping what was completed) once its resident memory exceeds this (MB);
+  /// from the config, 0 means 80 % of the machine's memory (or of the cgroup's limit).
+  double max_memory_mb = 0;
+};
+
+/// Reads [limits] (keys max_range_m, max_odometry_jump_m, max_map_cells, max_memory_mb) and
+/// resolves max_memory_mb = 0 to the machine's bound. Errors name the key.
+RunLimits loadRunLimits(Config& cfg);
+
+/// Physical memory available to this process (MB): the smaller of MemTotal and the cgroup's
+/// memory limit, if any.
+double machineMemoryMb();
+
+/// Refuses (UserError naming the log, the step, its timestamp and the key) a log whose
+/// odometry jumps by more than limits.max_odometry_jump_m between consecutive steps, or that
+/// holds a non-finite odometry reading.
+void checkOdometryJumps(const Log& log, const RunLimits& limits);
+
+/// Refuses (UserError naming the key) a filter whose particle arrays alone would exceed the
+/// memory limit.
+void checkFilterMemory(const dpmap::FilterOptions& filter, const RunLimits& limits,
+                       const std::string& where_particles);
+
+/// The bounding box, in cells, of everything the filter wrote, kept below max_map_cells.
+/// Shared by the sensor model wrapper (which sees every cell written) and the check before
+/// each step. Thread-safe.
+class MapBounds {
+ public:
+  MapBounds(int64_t max_cells, double resolution_m) : max_cells_(max_cells), res_(resolution_m) {}
+
+  struct Box {
+    int64_t x0 = std::numeric_limits<int64_t>::max(), y0 = std::numeric_limits<int64_t>::max();
+    int64_t x1 = std::numeric_limits<int64_t>::min(), y1 = std::numeric_limits<int64_t>::min();
+    bool empty() const { return x0 > x1; }
+    void add(int64_t x, int64_t y) {
+      x0 = std::min(x0, x);
+      y0 = std::min(y0, y);
+      x1 = std::max(x1, x);
+      y1 = std::max(y1, y);
+    }
+    void add(const Box& b) {
+      if (b.empty()) return;
+      add(b.x0, b.y0);
+      add(b.x1, b.y1);
+    }
+    /// Cells covered (saturating; 0 if empty).
+    int64_t cells() const;
+  };
+
+  /// Checks, before a step, that the particles moved by `odometry` and seeing `reach_m` around
+  /// them keep the map within the limit. Returns an empty string if so, else why not.
+  std::string checkStep(const std::vector<dpmap::Particle>& particles, const dpmap::Pose2& odometry,
+                        double reach_m) const;
+  /// Records the cells of one insert, or throws UserError if they break the limit.
+  void include(const Box& written);
+  Box box() const;
+  int64_t maxCells() const { return max_cells_; }
+  double resolution() const { return res_; }
+  /// "W x H cells (w x h m)" for messages.
+  std::string describe(const Box& b) const;
+
+ private:
+  int64_t max_cells_;
+  double res_;
+  mutable std::mutex mutex_;
+  Box box_;
+};
+
+/// Refuses (UserError naming [output] export_resolution_m and [limits] max_memory_mb) a map
+/// export whose rasters (float grid, images, MRPT grid: about 16 bytes per exported cell) would
+/// not fit in the memory left under the limit.
+void checkExportMemory(const MapBounds& bounds, double export_resolution_m, const RunLimits& limits,
+                       double rss_mb);
+
+/// The farthest a sensor model can write from the robot with this scan (m): the sensors'
+/// offsets plus the longest reading (no-return beams: min(max range, no_return_trace_m)),
+/// plus one metre of margin.
+double scanReach(const models::RangeScanData& scan, double no_return_trace_m);
+
+/// Wraps a sensor model: weighting is unchanged; every cell written goes through MapBounds, so
+/// the map can never outgrow max_map_cells even if the check before the step missed it.
+template <class Cell>
+class BoundedSensorModel final : public dpmap::SensorModel<Cell> {
+ public:
+  BoundedSensorModel(const dpmap::SensorModel<Cell>& inner, MapBounds& bounds)
+      : inner_(inner), bounds_(bounds) {}
+  double logLikelihood(const dpmap::Pose2& pose, const dpmap::MapView<Cell>& map) const override {
+    return inner_.logLikelihood(pose, map);
+  }
+  void insert(const dpmap::Pose2& pose, dpmap::MapUpdate<Cell>& map) const override {
+    Update u(map, bounds_);
+    inner_.insert(pose, u);
+    bounds_.include(u.written);
+  }
+
+ private:
+  struct Update final : dpmap::MapUpdate<Cell> {
+    Update(dpmap::MapUpdate<Cell>& m, MapBounds& b) : inner(m), bounds(b), start(b.box()) {}
+    Cell& cell(dpmap::CellIndex c, bool* was_unknown) override {
+      if (written.empty() || c.x < written.x0 || c.x > written.x1 || c.y < written.y0 ||
+          c.y > written.y1) {
+        MapBounds::Box next = written;
+        next.add(c.x, c.y);
+        MapBounds::Box all = start;
+        all.add(next);
+        if (all.cells() > bounds.maxCells()) bounds.include(next);  // throws
+        written = next;
+      }
+      return inner.cell(c, was_unknown);
+    }
+    dpmap::MapUpdate<Cell>& inner;
+    MapBounds& bounds;
+    const MapBounds::Box start;
+    MapBounds::Box written;
+  };
+  const dpmap::SensorModel<Cell>& inner_;
+  MapBounds& bounds_;
+};
+
+}  // namespace dpslam

@@ -1,0 +1,38 @@
+#include "app/RunOutputs.h"
+
+#include "app/Config.h"
+#include "app/FileUtil.h"
+
+#include <filesystem>
+
+namespace dpslam {
+namespace fs = std::filesystem;
+
+const std::vector<std::string>& runOutputFiles() {
+  static const std::vector<std::string> files = {"trajectory.tum", "trajectory_filtered.tum",
+                                                 "map.png",        "map_path.png",
+                                                 "map.gridmap.gz", "map.pgm",
+                                                 "map.yaml",       "map.bt",
+                                                 "stats.csv",      "summary.json",
+                                                 "config.ini"};
+  return files;
+}
+
+void beginRunOutputs(const std::string& dir, const Json& summary,
+                     const std::string& effective_ini) {
+  ensureDirectory(dir);
+  // summary.json first: from here on the folder says this run has not completed.
+  writeFileAtomic((fs::path(dir) / "summary.json").string(), summary.dump());
+  writeFileAtomic((fs::path(dir) / "config.ini").string(), effective_ini);
+  for (const std::string& f : runOutputFiles()) {
+    if (f == "summary.json" || f == "config.ini") continue;
+    const fs::path p = fs::path(dir) / f;
+    std::error_code ec;
+    if (fs::is_directory(p, ec)) throw UserError(p.string() + ": is a folder, not an output file");
+    fs::remove(p, ec);
+    if (ec)
+      throw UserError(p.string() + ": cannot remove the previous run's output: " + ec.message());
+  }
+}
+
+}  // namespace dpslam

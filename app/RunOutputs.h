@@ -1,0 +1,22 @@
+#pragma once
+/// The output folder of `dpslam run`, kept honest: at any moment either summary.json says
+/// "completed": true and every output belongs to that finished run, or it says
+/// "completed": false (running, interrupted, stopped at a limit, failed).
+
+#include "app/Json.h"
+
+#include <string>
+#include <vector>
+
+namespace dpslam {
+
+/// Every file `dpslam run` writes into its output folder.
+const std::vector<std::string>& runOutputFiles();
+
+/// Prepares `dir` for a run, before any computing: creates it; writes summary.json with
+/// `summary` (which must say "completed": false), proving the folder is writable; writes
+/// config.ini (`effective_ini`); and removes the other outputs a previous run left there, so the
+/// folder never mixes two runs. Throws UserError naming the folder or file.
+void beginRunOutputs(const std::string& dir, const Json& summary, const std::string& effective_ini);
+
+}  // namespace dpslam

@@ -1,0 +1,29 @@
+#pragma once
+/// Stopping a long run cleanly on SIGINT, SIGTERM or SIGHUP.
+///
+/// While a StopSignals object lives, the first such signal only records itself; the run checks
+/// stopRequested() between steps, stops, and writes what it completed, marked incomplete. A
+/// second signal restores the default action and re-raises it, so pressing Ctrl-C twice still
+/// ends the process at once (outputs already renamed into place stay whole; nothing is left
+/// under a final name half-written, because every output is written to a temporary name
+/// first). SIGPIPE is ignored meanwhile, so a closed pipe on stderr cannot kill a run.
+
+namespace dpslam {
+
+class StopSignals {
+ public:
+  StopSignals();   ///< installs the handlers
+  ~StopSignals();  ///< restores the previous handlers
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+  /// The first stop signal received since construction, or 0.
+  static int received();
+  static bool stopRequested() { return received() != 0; }
+  /// "SIGINT", "SIGTERM", "SIGHUP" or "signal N".
+  static const char* name(int sig);
+  /// The conventional exit code of a process stopped by `sig`: 128 + sig.
+  static int exitCode(int sig) { return 128 + sig; }
+};
+
+}  // namespace dpslam
