@@ -4,6 +4,7 @@
 
 #include <zlib.h>
 
+#include <fcntl.h>
 #include <unistd.h>
 #include <algorithm>
 #include <cerrno>
@@ -24,6 +25,17 @@ std::string tempNameFor(const std::string& path) {
       .string();
 }
 constexpr std::size_t kBlock = 1 << 16;
+
+/// Makes a rename durable: the folder's entry reaches the disk (best effort: some file systems
+/// cannot sync folders, and the data itself was synced already).
+void syncParentDirectory(const std::string& path) {
+  std::string dir = fs::path(path).parent_path().string();
+  if (dir.empty()) dir = ".";
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return;
+  ::fsync(fd);
+  ::close(fd);
+}
 }  // namespace
 
 void writeViaTemp(const std::string& path, const std::function<void(const std::string&)>& write) {
@@ -34,6 +46,7 @@ void writeViaTemp(const std::string& path, const std::function<void(const std::s
     if (!fs::exists(tmp, ec)) throw UserError(path + ": writer produced no file");
     fs::rename(tmp, path, ec);
     if (ec) throw UserError(path + ": cannot rename temporary file: " + ec.message());
+    syncParentDirectory(path);
   } catch (...) {
     std::error_code ec;
     fs::remove(tmp, ec);
@@ -45,10 +58,15 @@ void writeFileAtomic(const std::string& path, const std::string& content) {
   writeViaTemp(path, [&](const std::string& tmp) {
     std::FILE* f = std::fopen(tmp.c_str(), "wb");
     if (!f) throw UserError(path + ": cannot write: " + std::strerror(errno));
+    errno = 0;
     const size_t n = content.empty() ? 0 : std::fwrite(content.data(), 1, content.size(), f);
-    const bool flushed = std::fflush(f) == 0;
-    const int err = errno;
+    int err = errno;
+    // Flushed and synced before the rename, so the final name never shows a file that a full
+    // disk or a crash cut short.
+    const bool flushed = std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
+    if (!err) err = errno;
     const bool closed = std::fclose(f) == 0;
+    if (!err) err = errno;
     if (n != content.size() || !flushed || !closed)
       throw UserError(path + ": write failed: " + std::strerror(err ? err : EIO));
   });

@@ -2,8 +2,8 @@
 
 #include "app/Config.h"
 #include "app/FileUtil.h"
+#include "app/GzOutput.h"
 
-#include <mrpt/io/CFileGZOutputStream.h>
 #include <mrpt/maps/COccupancyGridMap2D.h>
 #include <mrpt/serialization/CArchive.h>
 
@@ -124,17 +124,8 @@ void writeGridmapGz(const std::string& path, const GridExport& grid) {
       const float p = grid.at(x, y);
       map.setCell(x, y, p < 0 ? 0.5f : 1.0f - p);  // MRPT cells hold P(free)
     }
-  writeViaTemp(path, [&](const std::string& tmp) {
-    mrpt::io::CFileGZOutputStream out;
-    if (!out.open(tmp)) throw UserError(path + ": cannot write");
-    try {
-      auto arch = mrpt::serialization::archiveFrom(out);
-      arch << map;
-    } catch (const std::exception& e) {
-      throw UserError(path + ": cannot write gridmap: " + e.what());
-    }
-    out.close();
-  });
+  writeMrptGz(
+      path, "gridmap", [&](mrpt::serialization::CArchive& arch) { arch << map; }, 1);
 }
 
 void writePgmYaml(const std::string& pgm_path, const std::string& yaml_path,

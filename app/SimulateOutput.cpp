@@ -2,8 +2,8 @@
 
 #include "app/Config.h"
 #include "app/FileUtil.h"
+#include "app/GzOutput.h"
 
-#include <mrpt/io/CFileGZOutputStream.h>
 #include <mrpt/obs/CActionCollection.h>
 #include <mrpt/obs/CActionRobotMovement2D.h>
 #include <mrpt/obs/CObservation2DRangeScan.h>
@@ -44,10 +44,7 @@ void writeSimulationRawlog(const std::string& path, const models::SimResult& r,
   const auto sonar_poses = robot.sonarPoses();
   mrpt::obs::CActionRobotMovement2D::TMotionModelOptions motion;  // MRPT defaults, Gaussian
   motion.modelSelection = mrpt::obs::CActionRobotMovement2D::mmGaussian;
-  writeViaTemp(path, [&](const std::string& tmp) {
-    mrpt::io::CFileGZOutputStream out;
-    if (!out.open(tmp, 6)) throw UserError(path + ": cannot write the rawlog");
-    auto arch = mrpt::serialization::archiveFrom(out);
+  writeMrptGz(path, "the rawlog", [&](mrpt::serialization::CArchive& arch) {
     for (size_t k = 0; k < r.steps.size(); ++k) {
       const models::SimStep& s = r.steps[k];
       const auto ts = simulationTimestamp(start_unix_s, rate_hz, k);
@@ -95,7 +92,6 @@ void writeSimulationRawlog(const std::string& path, const models::SimResult& r,
       }
       arch << acts << sf;
     }
-    out.close();
   });
 }
 

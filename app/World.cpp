@@ -1,9 +1,9 @@
 #include "app/World.h"
 
 #include "app/FileUtil.h"
+#include "app/GzOutput.h"
 
 #include <mrpt/io/CFileGZInputStream.h>
-#include <mrpt/io/CFileGZOutputStream.h>
 #include <mrpt/maps/COccupancyGridMap2D.h>
 #include <mrpt/serialization/CArchive.h>
 
@@ -153,13 +153,7 @@ void saveWorldGridmap(const std::string& path, const models::OccupancyWorld& wor
   for (int j = 0; j < std::min<int>(world.height, static_cast<int>(grid.getSizeY())); ++j)
     for (int i = 0; i < std::min<int>(world.width, static_cast<int>(grid.getSizeX())); ++i)
       grid.setCell(i, j, world.occupiedCell(i, j) ? 0.0f : 1.0f);
-  writeViaTemp(path, [&](const std::string& tmp) {
-    mrpt::io::CFileGZOutputStream out;
-    if (!out.open(tmp, 6)) throw UserError(path + ": cannot write");
-    auto arch = mrpt::serialization::archiveFrom(out);
-    arch << grid;
-    out.close();
-  });
+  writeMrptGz(path, "gridmap", [&](mrpt::serialization::CArchive& arch) { arch << grid; });
 }
 
 }  // namespace dpslam
