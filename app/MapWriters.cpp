@@ -13,6 +13,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <fcntl.h>
+#include <unistd.h>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -38,6 +40,30 @@ void GridExport::validate(const std::string& what) const {
 }
 
 namespace {
+
+/// Sends stderr (fd 2) to /dev/null while it lives.
+class QuietStderr {
+ public:
+  QuietStderr() {
+    std::fflush(stderr);
+    saved_ = ::dup(2);
+    const int null = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
+    if (saved_ >= 0 && null >= 0) ::dup2(null, 2);
+    if (null >= 0) ::close(null);
+  }
+  ~QuietStderr() {
+    std::fflush(stderr);
+    if (saved_ >= 0) {
+      ::dup2(saved_, 2);
+      ::close(saved_);
+    }
+  }
+  QuietStderr(const QuietStderr&) = delete;
+  QuietStderr& operator=(const QuietStderr&) = delete;
+
+ private:
+  int saved_ = -1;
+};
 
 /// Grey image, north up: image row r shows grid row height-1-r.
 cv::Mat greyImage(const GridExport& g) {
@@ -178,7 +204,14 @@ void writeOctomapBt(const std::string& path, const GridExport& grid, double heig
   tree.updateInnerOccupancy();
   tree.prune();
   std::ostringstream out;
-  if (!tree.writeBinaryConst(out)) throw UserError(path + ": cannot serialise the OctoMap");
+  bool ok = false;
+  {
+    // Debian's liboctomap is built with its debug messages on: writeBinaryConst prints
+    // " done." on stderr, a stray line among dpslam's one-line messages.
+    const QuietStderr quiet;
+    ok = tree.writeBinaryConst(out);
+  }
+  if (!ok) throw UserError(path + ": cannot serialise the OctoMap");
   writeFileAtomic(path, out.str());
 }
 

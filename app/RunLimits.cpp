@@ -131,15 +131,16 @@ std::string MapBounds::checkStep(const std::vector<dpmap::Particle>& particles,
   const double cx0 = std::floor((x0 - reach_m) / res_), cy0 = std::floor((y0 - reach_m) / res_);
   const double cx1 = std::floor((x1 + reach_m) / res_), cy1 = std::floor((y1 + reach_m) / res_);
   if (!(cx0 > -lim && cy0 > -lim && cx1 < lim && cy1 < lim))
-    return "the robot would be at (" + metres(x1) + ", " + metres(y1) +
-           "), outside the map's coordinate range at this resolution";
+    return "the particles would be at x " + metres(x0) + " .. " + metres(x1) + ", y " + metres(y0) +
+           " .. " + metres(y1) + ", outside the map's coordinate range at this resolution";
   Box next = box();
   next.add(static_cast<int64_t>(cx0), static_cast<int64_t>(cy0));
   next.add(static_cast<int64_t>(cx1), static_cast<int64_t>(cy1));
   if (next.cells() > max_cells_)
     return "the map would grow to " + describe(next) +
            ", more than [limits] max_map_cells = " + std::to_string(max_cells_) +
-           " (the robot is at (" + metres(x1) + ", " + metres(y1) + "))";
+           " (particles at x " + metres(x0) + " .. " + metres(x1) + ", y " + metres(y0) + " .. " +
+           metres(y1) + ", sensor reach " + metres(reach_m) + ")";
   return {};
 }
 
