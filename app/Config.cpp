@@ -3,10 +3,13 @@
 #include <mrpt/config/CConfigFileMemory.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <map>
+#include <set>
 #include <sstream>
 
 namespace dpslam {
@@ -31,6 +34,43 @@ std::string stripComment(const std::string& v) {
     }
   }
   return trim(v.substr(0, cut));
+}
+
+/// 'text', cut to 80 characters, for error messages (one line: no control characters).
+std::string quoted(const std::string& text) {
+  std::string q;
+  for (char ch : text.substr(0, 80)) q += (static_cast<unsigned char>(ch) < 0x20) ? '?' : ch;
+  return "'" + q + (text.size() > 80 ? "...'" : "'");
+}
+
+/// ":LINE: message" (or ": message") from an exception of MRPT's config parser: the innermost
+/// message on one line, with the line number MRPT gives as "Line N:".
+std::string mrptConfigError(const std::string& what) {
+  std::istringstream in(what);
+  std::string l, msg;
+  while (std::getline(in, l)) {
+    l = trim(l);
+    if (l.rfind("Message:", 0) == 0) l = trim(l.substr(8));
+    if (l.empty() || l[0] == '=' || l.rfind("Location:", 0) == 0 || l.rfind("Call stack", 0) == 0 ||
+        l[0] == '[')
+      continue;
+    msg = l;
+    break;
+  }
+  if (msg.empty()) msg = "cannot parse the config";
+  std::string line_no;
+  const auto p = msg.find("Line ");
+  if (p != std::string::npos) {
+    std::size_t e = p + 5;
+    while (e < msg.size() && std::isdigit(static_cast<unsigned char>(msg[e]))) ++e;
+    if (e > p + 5 && e < msg.size() && msg[e] == ':') {
+      line_no = ":" + msg.substr(p + 5, e - p - 5);
+      msg = trim(msg.substr(0, p) + msg.substr(e + 1));
+    }
+  }
+  std::string clean;
+  for (char ch : msg.substr(0, 200)) clean += (static_cast<unsigned char>(ch) < 0x20) ? '?' : ch;
+  return line_no + ": " + clean;
 }
 
 std::string formatDouble(double v) {
@@ -64,25 +104,69 @@ Config Config::fromText(const std::string& text, const std::string& origin) {
   std::string line;
   int n = 0;
   bool in_section = false;
+  std::string section;
+  // (section, key) -> first line, as this parser reads the file.
+  std::map<std::pair<std::string, std::string>, int> keys;
+  std::map<std::string, int> section_lines;
   while (std::getline(in, line)) {
     ++n;
+    const std::string at = origin + ":" + std::to_string(n) + ": ";
+    // MRPT expands $eval{...} (a full expression language, loops included) everywhere, even in
+    // comments: a config must not be able to run code or hang the program.
+    if (line.find("$eval{") != std::string::npos)
+      throw UserError(at + "$eval{...} expressions are not supported in dpslam configs");
+    // MRPT's parser splits lines at '\r' too, and keeps other control characters in names:
+    // allow none (a CRLF line end aside), so both parsers see the same lines.
+    const std::string body =
+        !line.empty() && line.back() == '\r' ? line.substr(0, line.size() - 1) : line;
+    for (const char ch : body)
+      if (static_cast<unsigned char>(ch) < 0x20 && ch != '\t')
+        throw UserError(at + "control character (byte " +
+                        std::to_string(static_cast<unsigned char>(ch)) + ") in the line");
     const std::string t = trim(line);
     if (t.empty() || t[0] == ';' || t[0] == '#' || t.rfind("//", 0) == 0) continue;
     if (t[0] == '[') {
       if (t.back() != ']' || t.size() < 3)
-        throw UserError(origin + ":" + std::to_string(n) + ": malformed section header '" + t +
-                        "'");
+        throw UserError(at + "malformed section header " + quoted(t));
       in_section = true;
+      section = trim(t.substr(1, t.size() - 2));
+      section_lines.emplace(section, n);
       continue;
     }
-    if (t.find('=') == std::string::npos)
-      throw UserError(origin + ":" + std::to_string(n) + ": expected 'key = value', got '" + t +
-                      "'");
-    if (!in_section)
-      throw UserError(origin + ":" + std::to_string(n) + ": key outside any [section]: '" + t +
-                      "'");
+    const auto eq = t.find('=');
+    if (eq == std::string::npos) throw UserError(at + "expected 'key = value', got " + quoted(t));
+    // MRPT joins a line ending in '\' with the next one.
+    if (t.back() == '\\')
+      throw UserError(at + "a line may not end in '\\' (no line continuations)");
+    if (!in_section) throw UserError(at + "key outside any [section]: " + quoted(t));
+    keys.emplace(std::make_pair(section, trim(t.substr(0, eq))), n);
   }
-  c.ini_->setContent(text);
+  try {
+    c.ini_->setContent(text);
+  } catch (const std::exception& e) {
+    // MRPT's own pass ($env{...}, ${...} substitution) failed; its message spans lines.
+    throw UserError(origin + mrptConfigError(e.what()));
+  }
+  // MRPT preprocesses the text (@define, ${...}, $env{...}) before parsing it; the sections
+  // and keys it ends up with must be the ones written, or the checks above and every error
+  // message would be about another file than the one MRPT reads.
+  std::set<std::pair<std::string, std::string>> mrpt_keys;
+  for (const std::string& sec : c.sections()) {
+    if (!section_lines.count(sec))
+      throw UserError(origin + ": MRPT reads a section " + quoted("[" + sec + "]") +
+                      " that is not written as such (@define or ${...} in a header?)");
+    for (const std::string& k : c.keys(sec)) {
+      if (!keys.count({sec, k}))
+        throw UserError(origin + ":" + std::to_string(section_lines[sec]) + ": MRPT reads a key " +
+                        quoted(k) + " in [" + sec +
+                        "] that is not written as such (@define or ${...} in a key?)");
+      mrpt_keys.insert({sec, k});
+    }
+  }
+  for (const auto& [sk, key_line] : keys)
+    if (!mrpt_keys.count(sk))
+      throw UserError(origin + ":" + std::to_string(key_line) + ": MRPT does not read the key " +
+                      quoted(sk.second) + " of [" + sk.first + "] (its name or line is unusual)");
   return c;
 }
 
@@ -114,7 +198,13 @@ std::string Config::where(const std::string& section, const std::string& key) co
 }
 
 std::string Config::raw(const std::string& section, const std::string& key) const {
-  return stripComment(ini_->read_string(section, key, ""));
+  std::string v = stripComment(ini_->read_string(section, key, ""));
+  // MRPT expanded every complete ${...} and $env{...}; one left over is broken, and would be
+  // expanded (or fail) when the effective config (config.ini) is read again.
+  if (v.find("${") != std::string::npos || v.find("$env{") != std::string::npos)
+    throw UserError(where(section, key) + ": " + quoted(v) +
+                    " holds an unexpanded ${...} or $env{...} (missing '}'?)");
+  return v;
 }
 
 void Config::record(const std::string& section, const std::string& key, const std::string& value) {

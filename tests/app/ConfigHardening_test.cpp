@@ -1,0 +1,85 @@
+// Config inputs the fuzzer found (tests/fuzz/regressions/config/ holds the original inputs):
+// MRPT's config parser preprocesses the text (${...}, $env{...}, @define, $eval{...}, '\'
+// line continuations, '\r' as a line break) in ways a line-by-line validation does not see.
+// Each must be a one-line UserError naming the file (and line or key), never another
+// exception, a hang, or a config whose effective copy (config.ini) reads differently.
+
+#include "app/Config.h"
+#include "app/RunSupport.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace {
+
+using dpslam::Config;
+using dpslam::UserError;
+
+std::string errorOf(const std::string& text) {
+  try {
+    Config c = Config::fromText(text, "cfg.ini");
+    dpslam::validateRunConfig(c, "cfg.ini");
+  } catch (const UserError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+void expectError(const std::string& text, const std::string& expect) {
+  const std::string e = errorOf(text);
+  EXPECT_NE(e.find(expect), std::string::npos) << "error: " << e;
+  EXPECT_EQ(e.rfind("cfg.ini", 0), 0u) << e;
+  EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+}
+
+TEST(ConfigHardening, UnclosedEnvInACommentIsAUserErrorWithItsLine) {
+  // Found by fuzz_config: MRPT threw std::runtime_error ("Line 3: Expected closing `}`") from
+  // setContent, which escaped as a non-UserError without the file name.
+  expectError("[input]\nlog = a.rawlog\n; a comment $env{ never closed\n",
+              "cfg.ini:3: Expected closing `}`");
+}
+
+TEST(ConfigHardening, UnknownVariableIsAUserError) {
+  // MRPT's multi-line "==== MRPT exception ====" text, turned into one line.
+  expectError("[input]\nlog = ${nothing}\n", "cfg.ini:2: Unknown variable `${nothing}`");
+}
+
+TEST(ConfigHardening, UnclosedEnvAtTheEndOfTheFileIsRefused) {
+  // Found by fuzz_config: MRPT leaves "$env{" unexpanded at the very end of the text; the
+  // effective config, written with a final newline, then failed to parse.
+  expectError("[input]\nlog = /data/$env{", "[input] log");
+  expectError("[input]\nlog = /data/$env{", "unexpanded");
+}
+
+TEST(ConfigHardening, EvalExpressionsAreRefused) {
+  // $eval{} is a whole expression language (loops included): a config could hang the program.
+  expectError("[filter]\nparticles = $eval{ 3 * 4 }\n", "cfg.ini:2: $eval{...} expressions");
+  expectError("[input]\n; even in a comment $eval{1}\nlog = x\n", "cfg.ini:2: $eval");
+}
+
+TEST(ConfigHardening, CarriageReturnInsideALineIsRefused) {
+  // Found by fuzz_config: "[filter\r]" made MRPT read a section "filter\r]\nparticles", and the
+  // unknown-key error then spanned two lines.
+  expectError("[input]\nlog = x\n[filter\r]\nparticles = 5\n", "cfg.ini:3: control character");
+  // A CRLF file is fine.
+  EXPECT_EQ(errorOf("[input]\r\nlog = x\r\n[filter]\r\nparticles = 5\r\n"), "");
+}
+
+TEST(ConfigHardening, DefineInsideAHeaderIsRefused) {
+  // Found by fuzz_config: "[fi@definelter]" made MRPT read other sections and keys than written.
+  expectError("[input]\nlog = x\n[fi@definelter]\nparticles = 5\n", "not written as such");
+}
+
+TEST(ConfigHardening, BackslashAtTheEndOfALineIsRefused) {
+  // Found by fuzz_config: MRPT joins a line ending in '\' with the next, swallowing a key.
+  expectError("[input]\nlog = x\\\nmax_steps = 3\n", "cfg.ini:2: a line may not end in '\\'");
+}
+
+TEST(ConfigHardening, LongAndBinaryLinesAreQuotedShortOnOneLine) {
+  const std::string e = errorOf("[input]\n" + std::string(500, 'x') + "\n");
+  EXPECT_LT(e.size(), 200u) << e;
+  EXPECT_NE(e.find("cfg.ini:2: expected 'key = value'"), std::string::npos) << e;
+}
+
+}  // namespace
