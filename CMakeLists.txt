@@ -23,6 +23,13 @@ if(DPSLAM_WERROR)
   target_compile_options(dpslam_warnings INTERFACE -Werror)
 endif()
 
+if(DPSLAM_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "DPSLAM_BUILD_FUZZERS needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  # Coverage instrumentation for libFuzzer in every library; the fuzz programs link its main.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 if(DPSLAM_SANITIZE)
   # Every report is fatal (no recovery), and stacks are readable.
   add_compile_options(-fsanitize=${DPSLAM_SANITIZE} -fno-sanitize-recover=all
@@ -55,6 +62,9 @@ add_subdirectory(dpmap)
 add_subdirectory(models)
 add_subdirectory(app)
 
+if(DPSLAM_BUILD_TESTS OR DPSLAM_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
+endif()
 if(DPSLAM_BUILD_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()
