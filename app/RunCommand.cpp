@@ -10,8 +10,11 @@
 #include "app/Json.h"
 #include "app/LogReader.h"
 #include "app/MapWriters.h"
+#include "app/RunLimits.h"
 #include "app/RunModes.h"
+#include "app/RunOutputs.h"
 #include "app/RunSupport.h"
+#include "app/Signals.h"
 #include "app/SimulateConfig.h"
 #include "app/TrajectoryIO.h"
 #include "dpmap/ParticleFilter.h"
@@ -86,37 +89,91 @@ RunArgs parseArgs(const Args& args) {
   return r;
 }
 
+/// A sensor model kept inside the map bounds (app/RunLimits.h), owning the model it wraps.
+template <class Cell>
+class OwnedBoundedModel final : public dpmap::SensorModel<Cell> {
+ public:
+  OwnedBoundedModel(std::unique_ptr<dpmap::SensorModel<Cell>> inner, MapBounds& bounds)
+      : inner_(std::move(inner)), bounded_(*inner_, bounds) {}
+  double logLikelihood(const dpmap::Pose2& pose, const dpmap::MapView<Cell>& map) const override {
+    return bounded_.logLikelihood(pose, map);
+  }
+  void insert(const dpmap::Pose2& pose, dpmap::MapUpdate<Cell>& map) const override {
+    bounded_.insert(pose, map);
+  }
+  bool insertsDeltas() const override { return bounded_.insertsDeltas(); }
+
+ private:
+  std::unique_ptr<dpmap::SensorModel<Cell>> inner_;
+  BoundedSensorModel<Cell> bounded_;
+};
+
 template <class Cell>
 RunOutput runMode(const RunSettings& s, const Log& log, const dpmap::MotionModel& motion,
-                  const SensorFactory<Cell>& make_sensor, Progress& progress) {
-  const StepCallback on_step = [&](std::size_t done) { progress.update(done); };
-  return s.mode == "hierarchical" ? runHierarchical<Cell>(s, log, motion, make_sensor, on_step)
-                                  : runFlat<Cell>(s, log, motion, make_sensor, on_step);
+                  const SensorFactory<Cell>& make_sensor, MapBounds& bounds, Progress& progress) {
+  const double no_return_trace_m =
+      s.sensor_model == "penetration" ? s.sensor_opts.penetration.no_return_trace_m : 0.0;
+  double rss_mb = residentMegabytes();
+  RunHooks hooks;
+  hooks.before_step = [&](std::size_t t, const std::vector<dpmap::Particle>& particles,
+                          const dpmap::Pose2& u, const models::RangeScanData& scan) {
+    if (StopSignals::received() != 0) return std::string("signal");
+    const std::string at = log.path + ": step " + std::to_string(t) + ": ";
+    if (rss_mb > s.limits.max_memory_mb)
+      return at + "the run uses " + Json::number(std::round(rss_mb)) +
+             " MB, more than [limits] max_memory_mb = " +
+             Json::number(std::round(s.limits.max_memory_mb)) + " MB";
+    const std::string why = bounds.checkStep(particles, u, scanReach(scan, no_return_trace_m));
+    return why.empty() ? why : at + why;
+  };
+  hooks.on_step = [&](std::size_t done) {
+    rss_mb = residentMegabytes();
+    progress.update(done);
+  };
+  const SensorFactory<Cell> bounded = [&](const models::RangeScanData& scan, bool high) {
+    return std::unique_ptr<dpmap::SensorModel<Cell>>(
+        std::make_unique<OwnedBoundedModel<Cell>>(make_sensor(scan, high), bounds));
+  };
+  RunOutput r = s.mode == "hierarchical" ? runHierarchical<Cell>(s, log, motion, bounded, hooks)
+                                         : runFlat<Cell>(s, log, motion, bounded, hooks);
+  progress.finish();
+  return r;
 }
 
-/// Writes every output of a run into `out_dir` (each through a temporary file) and fills the
-/// summary.
-void writeOutputs(const RunSettings& s, const Log& log, const RunOutput& r,
-                  const std::string& out_dir, Json& summary) {
-  const dpmap::Pose2 start = runStartPose(s, log);
-  std::vector<dpmap::Pose2> path_poses, odom_poses;
-  for (const auto& p : r.smoothed) path_poses.push_back(p.pose);
-  for (const auto& st : log.steps)
-    odom_poses.push_back(start.compose(log.steps.front().odometry.between(st.odometry)));
-
+/// Writes the outputs of the steps done into `out_dir` (each through a temporary file, small
+/// per-step outputs first, then the maps) and fills the summary.
+void writeOutputs(const RunSettings& s, const Log& log, const RunOutput& r, int signal,
+                  const MapBounds& bounds, const std::string& out_dir, Json& summary) {
   const auto out = [&](const char* name) { return (fs::path(out_dir) / name).string(); };
-  writeTum(out("trajectory.tum"), r.smoothed);
-  writeTum(out("trajectory_filtered.tum"), r.filtered);
-  writeMapPng(out("map.png"), r.grid);
-  writeMapWithPathPng(out("map_path.png"), r.grid, path_poses, &odom_poses);
-  writeGridmapGz(out("map.gridmap.gz"), r.grid);
-  writePgmYaml(out("map.pgm"), out("map.yaml"), r.grid);
-  writeOctomapBt(out("map.bt"), r.grid, s.octomap_height_m);
+  const std::size_t done = r.steps_done;
   writeFileAtomic(out("stats.csv"), r.stats_csv);
+  writeTum(out("trajectory_filtered.tum"), r.filtered);
+  if (done > 0) {
+    writeTum(out("trajectory.tum"), r.smoothed);
+    checkExportMemory(bounds, s.export_resolution_m, s.limits, residentMegabytes());
+    const dpmap::Pose2 start = runStartPose(s, log);
+    std::vector<dpmap::Pose2> path_poses, odom_poses;
+    for (const auto& p : r.smoothed) path_poses.push_back(p.pose);
+    for (std::size_t i = 0; i < done; ++i)
+      odom_poses.push_back(
+          start.compose(log.steps.front().odometry.between(log.steps[i].odometry)));
+    writeMapPng(out("map.png"), r.grid);
+    writeMapWithPathPng(out("map_path.png"), r.grid, path_poses, &odom_poses);
+    writeGridmapGz(out("map.gridmap.gz"), r.grid);
+    writePgmYaml(out("map.pgm"), out("map.yaml"), r.grid);
+    writeOctomapBt(out("map.bt"), r.grid, s.octomap_height_m);
+  }
 
-  summary.set("completed", true);
+  const bool completed = done == log.steps.size();
+  summary.set("completed", completed);
+  summary.set("status", completed     ? "completed"
+                        : signal != 0 ? "interrupted"
+                                      : "stopped at a limit");
+  if (signal != 0) summary.set("signal", StopSignals::name(signal));
+  if (!completed && signal == 0 && !r.stop_reason.empty()) summary.set("error", r.stop_reason);
   summary.set("mode", s.mode);
   summary.set("steps", log.steps.size());
+  summary.set("steps_completed", done);
   summary.set("particles", s.filter.particles);
   summary.set("proposals_per_particle", s.filter.proposals_per_particle);
   summary.set("sensor_model", s.sensor_model);
@@ -126,13 +183,15 @@ void writeOutputs(const RunSettings& s, const Log& log, const RunOutput& r,
   summary.set("threads", s.filter.threads);
   summary.set("wall_time_s", r.wall_s);
   summary.set("cpu_time_s", r.cpu_s);
-  summary.set("time_per_step_s", r.wall_s / static_cast<double>(log.steps.size()));
+  summary.set("time_per_step_s", done > 0 ? r.wall_s / static_cast<double>(done) : 0.0);
   summary.set("peak_rss_mb", peakResidentMegabytes());
   summary.set("resampling_steps", r.counters.resampled);
   for (std::size_t i = 0; i < r.summary.keys().size(); ++i)
     summary.set(r.summary.keys()[i], r.summary.values()[i]);
-  const dpmap::Pose2& last = r.smoothed.back().pose;
-  summary.set("final_pose", Json::array({last.x_m, last.y_m, last.theta_rad}));
+  if (!r.smoothed.empty()) {
+    const dpmap::Pose2& last = r.smoothed.back().pose;
+    summary.set("final_pose", Json::array({last.x_m, last.y_m, last.theta_rad}));
+  }
   Json input = Json::object();
   input.set("log", s.log_path);
   input.set("format", log.format);
@@ -141,8 +200,21 @@ void writeOutputs(const RunSettings& s, const Log& log, const RunOutput& r,
   input.set("empty_frames", log.stats.empty_frames);
   input.set("skipped_entries", log.stats.skipped_entries);
   input.set("no_return_beams", r.counters.no_return_beams);
+  input.set("beyond_range_limit", r.counters.beyond_range_limit);
   input.set("beams", r.counters.beams);
   summary.set("input", input);
+  Json limits = Json::object();
+  limits.set("max_range_m", s.limits.max_range_m);
+  limits.set("max_odometry_jump_m", s.limits.max_odometry_jump_m);
+  limits.set("max_map_cells", s.limits.max_map_cells);
+  limits.set("max_memory_mb", s.limits.max_memory_mb);
+  limits.set("map_cells", bounds.box().cells());
+  summary.set("limits", limits);
+  if (r.counters.beyond_range_limit > 0)
+    std::fprintf(stderr,
+                 "dpslam run: warning: %zu readings beyond [limits] max_range_m = %g m were "
+                 "treated as no return\n",
+                 r.counters.beyond_range_limit, s.limits.max_range_m);
 }
 
 }  // namespace
@@ -151,50 +223,81 @@ int runCommand(const Args& args) {
   const RunArgs a = parseArgs(args);
   Config cfg = Config::fromFile(a.config);
   for (const auto& o : a.overrides) cfg.applyOverride(o);
-  RunSettings s = loadRunSettings(cfg, a.config);
-  std::unique_ptr<dpmap::MotionModel> motion = loadMotionModel(cfg, "motion");
-  cfg.requireAllKeysUsed();
+  RunSetup setup = validateRunConfig(cfg, a.config);
+  RunSettings& s = setup.settings;
   if (!a.out.empty()) s.out_dir = a.out;
 
   LogReadOptions ro;
   ro.max_steps = s.max_steps;
   ro.laser_max_range_m = s.laser_max_range_m;
   ro.sonar_max_range_m = s.sonar_max_range_m;
+  ro.max_memory_mb = s.limits.max_memory_mb;
   Log log = readLog(s.log_path, s.format, ro);
   resolveSensor(s, log);  // "auto" -> sonar or laser; checks the log has that data
+  checkOdometryJumps(log, s.limits);
 
-  ensureDirectory(s.out_dir);
+  // From here on a stop signal ends the run between two steps, keeping what was completed.
+  const StopSignals signals;
   Json summary = Json::object();
   summary.set("completed", false);
+  summary.set("status", "running");
   summary.set("config", a.config);
+  beginRunOutputs(s.out_dir, summary, cfg.effectiveIni());
+  // The map bounds cover the finer of the two levels' grids.
+  MapBounds bounds(s.limits.max_map_cells,
+                   std::min(s.sensor_opts.resolution_m, s.high_sensor_opts.resolution_m));
   Progress progress(log.steps.size(), s.progress);
-  RunOutput result;
-  if (s.sensor_model == "thesis-binary") {
-    result = runMode<dpmap::BinaryCell>(
-        s, log, *motion,
-        [&](const models::RangeScanData& scan,
-            bool high) -> std::unique_ptr<dpmap::SensorModel<dpmap::BinaryCell>> {
-          return std::make_unique<models::ThesisBinarySonarModel>(
-              high ? s.high_sensor_opts.thesis : s.sensor_opts.thesis, scan);
-        },
-        progress);
-  } else {
-    result = runMode<dpmap::PenetrationCell>(
-        s, log, *motion,
-        [&](const models::RangeScanData& scan,
-            bool high) -> std::unique_ptr<dpmap::SensorModel<dpmap::PenetrationCell>> {
-          return std::make_unique<models::PenetrationModel>(
-              high ? s.high_sensor_opts.penetration : s.sensor_opts.penetration, scan);
-        },
-        progress);
+  RunOutput r;
+  try {
+    if (s.sensor_model == "thesis-binary") {
+      r = runMode<dpmap::BinaryCell>(
+          s, log, *setup.motion,
+          [&](const models::RangeScanData& scan,
+              bool high) -> std::unique_ptr<dpmap::SensorModel<dpmap::BinaryCell>> {
+            return std::make_unique<models::ThesisBinarySonarModel>(
+                high ? s.high_sensor_opts.thesis : s.sensor_opts.thesis, scan);
+          },
+          bounds, progress);
+    } else {
+      r = runMode<dpmap::PenetrationCell>(
+          s, log, *setup.motion,
+          [&](const models::RangeScanData& scan,
+              bool high) -> std::unique_ptr<dpmap::SensorModel<dpmap::PenetrationCell>> {
+            return std::make_unique<models::PenetrationModel>(
+                high ? s.high_sensor_opts.penetration : s.sensor_opts.penetration, scan);
+          },
+          bounds, progress);
+    }
+    const int signal = r.stop_reason == "signal" ? StopSignals::received() : 0;
+    writeOutputs(s, log, r, signal, bounds, s.out_dir, summary);
+    writeFileAtomic((fs::path(s.out_dir) / "summary.json").string(), summary.dump());
+  } catch (const std::exception& e) {
+    // An output could not be written (disk full, folder gone): summary.json must not claim
+    // success. It said "running" since beginRunOutputs; say why it failed if the disk lets us.
+    summary.set("completed", false);
+    summary.set("status", "failed");
+    if (!summary.find("error")) summary.set("error", e.what());
+    try {
+      writeFileAtomic((fs::path(s.out_dir) / "summary.json").string(), summary.dump());
+    } catch (const std::exception&) {
+    }
+    throw;
   }
-  progress.finish();
-  writeOutputs(s, log, result, s.out_dir, summary);
-  const double wall_s = result.wall_s;
-  writeFileAtomic((fs::path(s.out_dir) / "config.ini").string(), cfg.effectiveIni());
-  writeFileAtomic((fs::path(s.out_dir) / "summary.json").string(), summary.dump());
+  const std::string done =
+      std::to_string(r.steps_done) + " of " + std::to_string(log.steps.size()) + " steps";
+  const int signal = r.stop_reason == "signal" ? StopSignals::received() : 0;
+  if (signal != 0) {
+    std::fprintf(stderr,
+                 "dpslam run: interrupted by %s after %s; their results are in %s, marked "
+                 "\"completed\": false in summary.json\n",
+                 StopSignals::name(signal), done.c_str(), s.out_dir.c_str());
+    return StopSignals::exitCode(signal);
+  }
+  if (!r.stop_reason.empty())
+    throw UserError(r.stop_reason + "; stopped after " + done + ", their results are in " +
+                    s.out_dir + " (summary.json: \"completed\": false)");
   std::fprintf(stderr, "dpslam run: %zu steps, %zu particles, %.2f s, peak %.1f MB -> %s\n",
-               log.steps.size(), s.filter.particles, wall_s, peakResidentMegabytes(),
+               log.steps.size(), s.filter.particles, r.wall_s, peakResidentMegabytes(),
                s.out_dir.c_str());
   return 0;
 }

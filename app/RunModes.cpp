@@ -60,6 +60,16 @@ dpmap::Pose2 increment(const Log& log, std::size_t t) {
   return t == 0 ? dpmap::Pose2{0, 0, 0} : log.steps[t - 1].odometry.between(log.steps[t].odometry);
 }
 
+/// Runs one filter step; a failure inside it becomes a UserError naming the log and the step.
+template <class F>
+dpmap::StepStats guardedStep(const Log& log, std::size_t t, F&& f) {
+  try {
+    return f();
+  } catch (const std::exception& e) {
+    throw UserError(log.path + ": step " + std::to_string(t) + ": " + e.what());
+  }
+}
+
 double cpuSeconds(std::clock_t since) {
   return static_cast<double>(std::clock() - since) / CLOCKS_PER_SEC;
 }
@@ -72,7 +82,7 @@ dpmap::Pose2 runStartPose(const RunSettings& s, const Log& log) {
 
 template <class Cell>
 RunOutput runFlat(const RunSettings& s, const Log& log, const dpmap::MotionModel& motion,
-                  const SensorFactory<Cell>& make_sensor, const StepCallback& on_step) {
+                  const SensorFactory<Cell>& make_sensor, const RunHooks& hooks) {
   const auto t_start = Clock::now();
   const std::clock_t cpu_start = std::clock();
   RunOutput out;
@@ -83,13 +93,19 @@ RunOutput runFlat(const RunSettings& s, const Log& log, const dpmap::MotionModel
   out.filtered.reserve(log.steps.size());
   for (std::size_t t = 0; t < log.steps.size(); ++t) {
     const LogStep& step = log.steps[t];
+    const dpmap::Pose2 u = increment(log, t);
     const models::RangeScanData scan = toScan(step, s, out.counters);
+    // Stops happen between steps, where the filter is whole.
+    out.stop_reason = hooks.before_step(t, pf.particles(), u, scan);
+    if (!out.stop_reason.empty()) break;
     const auto sensor = make_sensor(scan, false);
-    const dpmap::StepStats st = pf.processStep(increment(log, t), motion, *sensor, rng);
+    const dpmap::StepStats st =
+        guardedStep(log, t, [&] { return pf.processStep(u, motion, *sensor, rng); });
     out.filtered.push_back({step.timestamp_s, pf.particles()[pf.bestParticle()].pose});
     statsRow(stats, t, step.timestamp_s, st, "flat");
     out.counters.resampled += st.resampled ? 1 : 0;
-    on_step(t + 1);
+    out.steps_done = t + 1;
+    hooks.on_step(t + 1);
   }
   out.wall_s = std::chrono::duration<double>(Clock::now() - t_start).count();
   out.cpu_s = cpuSeconds(cpu_start);
@@ -97,10 +113,11 @@ RunOutput runFlat(const RunSettings& s, const Log& log, const dpmap::MotionModel
   // The smoothed answer: the best final particle's whole path through its ancestry.
   const std::size_t best = pf.bestParticle();
   for (const auto& pp : pf.path(best))
-    if (pp.generation >= 1 && pp.generation <= log.steps.size())
+    if (pp.generation >= 1 && pp.generation <= out.steps_done)
       out.smoothed.push_back({log.steps[pp.generation - 1].timestamp_s, pp.pose});
-  out.grid = exportMap(pf.map(), pf.particles()[best].node, s.sensor_opts.resolution_m,
-                       s.export_resolution_m);
+  if (out.steps_done > 0)
+    out.grid = exportMap(pf.map(), pf.particles()[best].node, s.sensor_opts.resolution_m,
+                         s.export_resolution_m);
   out.stats_csv = stats.str();
   out.summary.set("final_tree_nodes", pf.map().tree().size());
   out.summary.set("final_map_entries", pf.map().entryCount());
@@ -109,7 +126,7 @@ RunOutput runFlat(const RunSettings& s, const Log& log, const dpmap::MotionModel
 
 template <class Cell>
 RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::MotionModel& motion,
-                          const SensorFactory<Cell>& make_sensor, const StepCallback& on_step) {
+                          const SensorFactory<Cell>& make_sensor, const RunHooks& hooks) {
   const auto t_start = Clock::now();
   const std::clock_t cpu_start = std::clock();
   RunOutput out;
@@ -152,35 +169,52 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
       ho.start_sigma_xy_m = s.high_start_sigma_xy_m;
       ho.start_sigma_theta_rad = s.high_start_sigma_theta_rad;
     }
-    const dpmap::StepStats st = high.processSegment(d.summary, ptrs, ho, high_rng);
+    const std::size_t last = d.first + d.summary.steps() - 1;
+    const dpmap::StepStats st =
+        guardedStep(log, last, [&] { return high.processSegment(d.summary, ptrs, ho, high_rng); });
     const auto& hp = high.filter().particles();
     high_best_end[k] = hp[high.filter().bestParticle()].pose;
     high_resampled += st.resampled ? 1 : 0;
-    const std::size_t last = d.first + d.summary.steps() - 1;
     statsRow(high_stats, last, log.steps[last].timestamp_s, st, "high");
   };
 
-  for (std::size_t k = 0; k < segments; ++k) {
+  std::size_t done_segments = 0;
+  // The high level's particles as of its last finished segment (it may be running now).
+  std::vector<dpmap::Particle> high_particles = high.filter().particles();
+  for (std::size_t k = 0; k < segments && out.stop_reason.empty(); ++k) {
     SegmentData& d = segs[k];
     d.first = k * L;
     const std::size_t n = std::min(L, T - d.first);
     dpmap::Rng low_rng = base.fork(k + 1);
     dpmap::ParticleFilter<Cell> low(s.filter, dpmap::Pose2{0, 0, 0});
-    for (std::size_t i = 0; i < n; ++i) {
+    d.scans.reserve(n);  // the sensor models keep references to the scans
+    std::size_t i = 0;
+    for (; i < n; ++i) {
       const std::size_t t = d.first + i;
       const LogStep& step = log.steps[t];
-      d.scans.push_back(toScan(step, s, out.counters));
+      const dpmap::Pose2 u = increment(log, t);
+      models::RangeScanData scan = toScan(step, s, out.counters);
+      out.stop_reason = hooks.before_step(t, high_particles, u, scan);
+      if (!out.stop_reason.empty()) break;
+      d.scans.push_back(std::move(scan));
       const auto sensor = make_sensor(d.scans.back(), false);
       // The first step of a segment moves from the previous segment's last pose (the origin).
-      const dpmap::StepStats st = low.processStep(increment(log, t), motion, *sensor, low_rng);
+      const dpmap::StepStats st =
+          guardedStep(log, t, [&] { return low.processStep(u, motion, *sensor, low_rng); });
       d.low_best.push_back(low.particles()[low.bestParticle()].pose);
       statsRow(low_stats, t, step.timestamp_s, st, "low");
       out.counters.resampled += st.resampled ? 1 : 0;
-      on_step(t + 1);
+      out.steps_done = t + 1;
+      hooks.on_step(t + 1);
     }
-    d.summary = dpmap::summarizeSegment(low, n);
-    if (high_job.valid()) high_job.get();  // segment k-1's high level
+    if (i == 0) break;  // stopped before the segment's first step
+    d.summary = dpmap::summarizeSegment(low, i);
+    if (high_job.valid()) {
+      high_job.get();  // segment k-1's high level
+      high_particles = high.filter().particles();
+    }
     high_job = std::async(std::launch::async, runHigh, k);
+    done_segments = k + 1;
   }
   if (high_job.valid()) high_job.get();
   out.wall_s = std::chrono::duration<double>(Clock::now() - t_start).count();
@@ -191,7 +225,7 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
   const auto& hpf = high.filter();
   const std::size_t best = hpf.bestParticle();
   for (const auto& pp : hpf.path(best)) {
-    if (pp.generation < 1 || pp.generation > segments) continue;
+    if (pp.generation < 1 || pp.generation > done_segments) continue;
     const SegmentData& d = segs[pp.generation - 1];
     const dpmap::SegmentPath& sp = d.summary.paths.at(pp.tag);
     // The segment's (possibly perturbed) start, recovered from the node's end pose.
@@ -202,18 +236,19 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
   }
   // The filtered estimate: the best high-level pose at the segment's start composed with the
   // low level's best pose at the step.
-  for (std::size_t k = 0; k < segments; ++k) {
+  for (std::size_t k = 0; k < done_segments; ++k) {
     const dpmap::Pose2 origin = k == 0 ? start : high_best_end[k - 1];
     for (std::size_t i = 0; i < segs[k].low_best.size(); ++i)
       out.filtered.push_back(
           {log.steps[segs[k].first + i].timestamp_s, origin.compose(segs[k].low_best[i])});
   }
-  out.grid = exportMap(hpf.map(), hpf.particles()[best].node, s.high_sensor_opts.resolution_m,
-                       s.export_resolution_m);
+  if (out.steps_done > 0)
+    out.grid = exportMap(hpf.map(), hpf.particles()[best].node, s.high_sensor_opts.resolution_m,
+                         s.export_resolution_m);
   out.stats_csv = low_stats.str() + high_stats.str();
   out.summary.set("final_tree_nodes", hpf.map().tree().size());
   out.summary.set("final_map_entries", hpf.map().entryCount());
-  out.summary.set("segments", segments);
+  out.summary.set("segments", done_segments);
   out.summary.set("segment_steps", L);
   out.summary.set("high_level_particles", s.high_filter.particles);
   out.summary.set("high_level_resampling_steps", high_resampled);
@@ -223,17 +258,17 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
 template RunOutput runFlat<dpmap::BinaryCell>(const RunSettings&, const Log&,
                                               const dpmap::MotionModel&,
                                               const SensorFactory<dpmap::BinaryCell>&,
-                                              const StepCallback&);
+                                              const RunHooks&);
 template RunOutput runFlat<dpmap::PenetrationCell>(const RunSettings&, const Log&,
                                                    const dpmap::MotionModel&,
                                                    const SensorFactory<dpmap::PenetrationCell>&,
-                                                   const StepCallback&);
+                                                   const RunHooks&);
 template RunOutput runHierarchical<dpmap::BinaryCell>(const RunSettings&, const Log&,
                                                       const dpmap::MotionModel&,
                                                       const SensorFactory<dpmap::BinaryCell>&,
-                                                      const StepCallback&);
+                                                      const RunHooks&);
 template RunOutput runHierarchical<dpmap::PenetrationCell>(
     const RunSettings&, const Log&, const dpmap::MotionModel&,
-    const SensorFactory<dpmap::PenetrationCell>&, const StepCallback&);
+    const SensorFactory<dpmap::PenetrationCell>&, const RunHooks&);
 
 }  // namespace dpslam

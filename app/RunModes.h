@@ -17,6 +17,8 @@
 namespace dpslam {
 
 struct RunOutput {
+  std::size_t steps_done = 0;         ///< steps processed (fewer than the log's if stopped)
+  std::string stop_reason;            ///< why the run stopped early (from RunHooks), or empty
   std::vector<StampedPose> smoothed;  ///< final best path through the ancestry, one per step
   std::vector<StampedPose> filtered;  ///< best estimate at each step
   GridExport grid;                    ///< the final best particle's map
@@ -31,16 +33,26 @@ template <class Cell>
 using SensorFactory = std::function<std::unique_ptr<dpmap::SensorModel<Cell>>(
     const models::RangeScanData& scan, bool high_level)>;
 
-/// Called after every processed step with the number of steps done.
-using StepCallback = std::function<void(std::size_t)>;
+/// What the caller watches during a run.
+struct RunHooks {
+  /// Before step t (odometry increment u, its scan), with the particles that will process it
+  /// (world frame; for hierarchical mode the high level's): a non-empty reason stops the run
+  /// there, keeping the steps done (a stop signal, a limit).
+  std::function<std::string(std::size_t t, const std::vector<dpmap::Particle>& particles,
+                            const dpmap::Pose2& u, const models::RangeScanData& scan)>
+      before_step;
+  /// After every processed step, with the number of steps done.
+  std::function<void(std::size_t)> on_step;
+};
 
+/// Both throw UserError naming the log and the step if a step fails.
 template <class Cell>
 RunOutput runFlat(const RunSettings& s, const Log& log, const dpmap::MotionModel& motion,
-                  const SensorFactory<Cell>& make_sensor, const StepCallback& on_step);
+                  const SensorFactory<Cell>& make_sensor, const RunHooks& hooks);
 
 template <class Cell>
 RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::MotionModel& motion,
-                          const SensorFactory<Cell>& make_sensor, const StepCallback& on_step);
+                          const SensorFactory<Cell>& make_sensor, const RunHooks& hooks);
 
 /// The start pose of the run in the map frame.
 dpmap::Pose2 runStartPose(const RunSettings& s, const Log& log);
