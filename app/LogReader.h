@@ -31,6 +31,10 @@ struct LogReadOptions {
   /// If > 0: reading stops with a UserError once the process's resident memory exceeds this
   /// (MB), instead of the log filling the machine's memory ([limits] max_memory_mb).
   double max_memory_mb = 0;
+  /// MRPT rawlogs: read the file in a sandbox first (a child process with a memory budget,
+  /// see Sandbox.h), so that a corrupt file that makes MRPT's deserialiser crash or allocate
+  /// gigabytes is a clear error, not a crash or an out-of-memory kill.
+  bool isolate_rawlog = true;
 };
 
 /// The formats readLog understands, as named in configs and in Log::format.

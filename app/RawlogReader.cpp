@@ -2,6 +2,8 @@
 
 #include "app/Config.h"
 #include "app/FileUtil.h"
+#include "app/RunLimits.h"
+#include "app/Sandbox.h"
 
 #include <mrpt/io/CStream.h>
 #include <mrpt/obs/CActionCollection.h>
@@ -14,6 +16,9 @@
 #include <mrpt/system/datetime.h>
 
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
 #include <sstream>
 
 namespace dpslam {
@@ -87,6 +92,9 @@ class RawlogParser {
  public:
   RawlogParser(const std::string& path, const LogReadOptions& opt) : path_(path), opt_(opt) {}
 
+  /// Called with the index of every entry before it is read.
+  std::function<void(uint64_t)> on_entry;
+
   Log run() {
     InputFile in(path_);
     InputFileStream stream(in);
@@ -104,13 +112,20 @@ class RawlogParser {
       }
       if (at_end) break;
       mrpt::serialization::CSerializable::Ptr obj;
+      if (on_entry) on_entry(entry_);
       try {
         obj = archive.ReadObject();
       } catch (const std::exception& e) {
         if (!stream.error().empty()) fail(stream.error());
         if (dynamic_cast<const mrpt::serialization::CExceptionEOF*>(&e) || in.atEnd())
           fail("file ends in the middle of an object (truncated rawlog): " + oneLine(e.what()));
-        fail("cannot deserialise (corrupt or not an MRPT rawlog): " + oneLine(e.what()));
+        const std::string what = oneLine(e.what());
+        // MRPT trusts the lengths it reads: a corrupt one asks for gigabytes.
+        if (dynamic_cast<const std::bad_alloc*>(&e) || what.find("bad_alloc") != std::string::npos)
+          fail(
+              "cannot deserialise: an object claims more memory than its data could need (a "
+              "corrupt length field?)");
+        fail("cannot deserialise (corrupt or not an MRPT rawlog): " + what);
       }
       ++stats_.entries;
       handle(obj);
@@ -136,6 +151,11 @@ class RawlogParser {
     throw UserError(path_ + ": entry " + std::to_string(entry_) + ": " + msg);
   }
 
+  dpmap::Pose2 finitePose(const dpmap::Pose2& p, const char* what) const {
+    if (!p.isFinite()) fail(std::string(what) + " holds a pose that is not finite");
+    return p;
+  }
+
   void handle(const mrpt::serialization::CSerializable::Ptr& obj) {
     using namespace mrpt::obs;
     if (auto acts = std::dynamic_pointer_cast<CActionCollection>(obj)) {
@@ -143,7 +163,7 @@ class RawlogParser {
       if (auto mv = acts->getActionByClass<CActionRobotMovement2D>()) {
         const mrpt::poses::CPose2D inc =
             mv->poseChange ? mv->poseChange->getMeanVal() : mv->rawOdometryIncrementReading;
-        odometry_ = odometry_.compose(toPose2(inc));
+        odometry_ = odometry_.compose(finitePose(toPose2(inc), "CActionRobotMovement2D"));
         have_odometry_ = true;
       }
       // Other action kinds (e.g. 3D movements) carry no planar odometry: skipped.
@@ -157,7 +177,7 @@ class RawlogParser {
       for (const CObservation::Ptr& o : *sf) {
         if (!o) continue;
         if (auto odo = std::dynamic_pointer_cast<CObservationOdometry>(o)) {
-          odometry_ = toPose2(odo->odometry);
+          odometry_ = finitePose(toPose2(odo->odometry), "CObservationOdometry");
           have_odometry_ = true;
         } else if (addRange(*o, step)) {
           if (!has_time) step.timestamp_s = mrpt::Clock::toDouble(o->timestamp);
@@ -176,7 +196,7 @@ class RawlogParser {
     } else if (auto o = std::dynamic_pointer_cast<CObservation>(obj)) {
       // Observation-only layout.
       if (auto odo = std::dynamic_pointer_cast<CObservationOdometry>(o)) {
-        odometry_ = toPose2(odo->odometry);
+        odometry_ = finitePose(toPose2(odo->odometry), "CObservationOdometry");
         have_odometry_ = true;
         last_obs_was_range_ = false;
         return;
@@ -241,7 +261,9 @@ class RawlogParser {
     out.max_range_m =
         opt_.laser_max_range_m > 0 ? opt_.laser_max_range_m : static_cast<double>(in.maxRange);
     const mrpt::poses::CPose3D& sp = in.sensorPose;
-    out.sensor_pose = {sp.x(), sp.y(), sp.yaw()};
+    out.sensor_pose = finitePose({sp.x(), sp.y(), sp.yaw()}, "CObservation2DRangeScan sensorPose");
+    if (!(out.max_range_m > 0) || !std::isfinite(out.max_range_m))
+      fail("CObservation2DRangeScan maxRange is not a positive number");
     // MRPT: beam i at -aperture/2 + i*aperture/(n-1) when rightToLeft, mirrored otherwise.
     // Ours always ascend in angle, so a left-to-right scan is stored reversed.
     out.angle_step_rad = n > 1 ? aperture / static_cast<double>(n - 1) : 0.0;
@@ -256,7 +278,9 @@ class RawlogParser {
         fail("CObservation2DRangeScan reading " + std::to_string(src) +
              " is negative or not finite but marked valid");
       const bool ok = flagged && r > 0 && static_cast<double>(r) < out.max_range_m;
-      out.ranges_m[i] = std::isfinite(r) ? r : static_cast<float>(out.max_range_m);
+      // An invalid reading keeps no value the filter could use: a non-finite or negative one
+      // becomes the maximum range (it is "no return" anyway).
+      out.ranges_m[i] = std::isfinite(r) && r >= 0 ? r : static_cast<float>(out.max_range_m);
       out.valid[i] = ok;
       if (!ok) ++stats_.max_range_readings;
     }
@@ -269,6 +293,12 @@ class RawlogParser {
       out.max_range_m = max_range;
       out.min_range_m = static_cast<double>(in.minSensorDistance);
       out.cone_aperture_rad = static_cast<double>(in.sensorConeApperture);
+      if (!(out.max_range_m > 0) || !std::isfinite(out.max_range_m))
+        fail("CObservationRange maxSensorDistance is not a positive number");
+      if (!(out.min_range_m >= 0) || !std::isfinite(out.min_range_m))
+        fail("CObservationRange minSensorDistance is negative or not finite");
+      if (!(out.cone_aperture_rad >= 0) || !std::isfinite(out.cone_aperture_rad))
+        fail("CObservationRange sensorConeApperture is negative or not finite");
     }
     for (const auto& m : in.sensedData) {
       const double d = static_cast<double>(m.sensedDistance);
@@ -276,7 +306,8 @@ class RawlogParser {
         fail("CObservationRange reading of sensor " + std::to_string(m.sensorID) +
              " is negative or not finite");
       SonarBeam b;
-      b.sensor_pose = {m.sensorPose.x, m.sensorPose.y, m.sensorPose.yaw};
+      b.sensor_pose = finitePose({m.sensorPose.x, m.sensorPose.y, m.sensorPose.yaw},
+                                 "CObservationRange sensorPose");
       b.range_m = d;
       // MRPT: 0 = no echo; the thesis: at or beyond the maximum range = no echo.
       b.no_return = d == 0 || d >= max_range;
@@ -295,9 +326,73 @@ class RawlogParser {
   bool last_obs_was_range_ = false;
 };
 
+/// The sandbox of rawlog reading: a child that reads a file as readRawlog would, under a memory
+/// budget of 32 MB plus 16 times the file's decompressed size (a real object never needs much
+/// more memory than its bytes), at most the request's limit.
+Sandbox& rawlogSandbox() {
+  static Sandbox sandbox(
+      [](const std::string& request, const std::function<void(uint64_t)>& report) {
+        // request: "max_steps laser_max sonar_max max_memory_mb\npath"
+        LogReadOptions o;
+        std::istringstream in(request);
+        in >> o.max_steps >> o.laser_max_range_m >> o.sonar_max_range_m >> o.max_memory_mb;
+        std::string path;
+        in.get();
+        std::getline(in, path);
+        o.isolate_rawlog = false;
+        double bytes = 0;
+        try {
+          InputFile f(path);
+          std::vector<char> buf(1 << 16);
+          while (const std::size_t n = f.read(buf.data(), buf.size()))
+            bytes += static_cast<double>(n);
+        } catch (const UserError&) {
+          // A broken file: the parser below reports it, with the entry.
+        }
+        const double limit_mb = o.max_memory_mb > 0 ? o.max_memory_mb : 0.8 * machineMemoryMb();
+        limitAddressSpaceGrowth(std::min(limit_mb, 32.0 + 16.0 * bytes / 1048576.0));
+        RawlogParser p(path, o);
+        p.on_entry = report;
+        p.run();
+      });
+  return sandbox;
+}
+
 }  // namespace
 
 Log readRawlog(const std::string& path, const LogReadOptions& options) {
+  if (options.isolate_rawlog) {
+    // First read the file in the sandbox (see Sandbox.h): if MRPT's deserialiser blows up on
+    // it, only the child dies.
+    std::error_code ec;
+    const double file_mb = static_cast<double>(std::filesystem::file_size(path, ec)) / 1048576.0;
+    const double timeout_s = 120.0 + (ec ? 0.0 : 30.0 * file_mb);
+    char head[160];
+    std::snprintf(head, sizeof head, "%zu %.17g %.17g %.17g\n", options.max_steps,
+                  options.laser_max_range_m, options.sonar_max_range_m, options.max_memory_mb);
+    const SandboxOutcome r = rawlogSandbox().run(head + path, 0, timeout_s);
+    const std::string at = path + ": entry " + std::to_string(r.progress) + ": ";
+    switch (r.kind) {
+      case SandboxOutcome::Kind::kOk:
+      case SandboxOutcome::Kind::kUnavailable:
+        break;
+      case SandboxOutcome::Kind::kError:
+        if (r.message == "out of memory")
+          throw UserError(at +
+                          "cannot deserialise: an object claims more memory than its data "
+                          "could need (a corrupt length field?)");
+        throw UserError(r.message);
+      case SandboxOutcome::Kind::kCrashed:
+        throw UserError(at + "cannot deserialise: MRPT's deserialiser " +
+                        (r.signal ? "crashed (" + signalName(r.signal) + ")"
+                                  : "failed (exit code " + std::to_string(r.exit_code) + ")") +
+                        " on this object: the rawlog is corrupt, or an object needs more "
+                        "memory than allowed");
+      case SandboxOutcome::Kind::kTimedOut:
+        throw UserError(at + "reading the rawlog did not finish within " +
+                        std::to_string(static_cast<long>(timeout_s)) + " s");
+    }
+  }
   return RawlogParser(path, options).run();
 }
 
