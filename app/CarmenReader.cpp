@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string_view>
 #include <vector>
 
@@ -43,6 +44,7 @@ class CarmenParser {
       const std::size_t first = line.find_first_not_of(" \t");
       if (first == std::string::npos || line[first] == '#') continue;
       logio::splitFields(std::string_view(line).substr(first), f);
+      if (f.empty()) continue;  // only '\r' characters (splitFields skips them too)
       ++stats_.entries;
       const std::string_view kw = f[0];
       if (kw == "ODOM") {
@@ -126,6 +128,10 @@ class CarmenParser {
       if (!std::isfinite(r) || r < 0)
         fail(std::string(f[0]) + ": reading " + std::to_string(k) +
              " is negative or not finite: '" + std::string(f[i + k]) + "'");
+      // Ranges are kept as float: beyond its range the value would become infinite.
+      if (r > std::numeric_limits<float>::max())
+        fail(std::string(f[0]) + ": reading " + std::to_string(k) + " is absurdly large: '" +
+             std::string(f[i + k]) + "'");
       scan.ranges_m[k] = static_cast<float>(r);
       const bool ok = r > 0 && r < scan.max_range_m;
       scan.valid[k] = ok;

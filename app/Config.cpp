@@ -219,7 +219,7 @@ double Config::getDouble(const std::string& section, const std::string& key, dou
     char* end = nullptr;
     errno = 0;
     v = std::strtod(s.c_str(), &end);
-    if (s.empty() || end == s.c_str() || *end != '\0' || errno == ERANGE || !std::isfinite(v))
+    if (s.empty() || end != s.c_str() + s.size() || errno == ERANGE || !std::isfinite(v))
       throw UserError(where(section, key) + ": '" + s + "' is not a finite number");
   }
   if (v < min || v > max)
@@ -237,7 +237,7 @@ long Config::getInt(const std::string& section, const std::string& key, long def
     char* end = nullptr;
     errno = 0;
     v = std::strtol(s.c_str(), &end, 10);
-    if (s.empty() || end == s.c_str() || *end != '\0' || errno == ERANGE)
+    if (s.empty() || end != s.c_str() + s.size() || errno == ERANGE)
       throw UserError(where(section, key) + ": '" + s + "' is not an integer");
   }
   if (v < min || v > max)
@@ -304,7 +304,7 @@ std::vector<double> Config::getDoubleList(const std::string& section, const std:
   while (in >> tok) {
     char* end = nullptr;
     const double v = std::strtod(tok.c_str(), &end);
-    if (end == tok.c_str() || *end != '\0' || !std::isfinite(v))
+    if (end != tok.c_str() + tok.size() || !std::isfinite(v))
       throw UserError(where(section, key) + ": '" + tok + "' is not a finite number");
     out.push_back(v);
   }

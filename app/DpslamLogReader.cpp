@@ -4,6 +4,7 @@
 #include "app/FileUtil.h"
 
 #include <cmath>
+#include <limits>
 #include <string_view>
 #include <vector>
 
@@ -35,6 +36,7 @@ Log readDpslamLog(const std::string& path, const LogReadOptions& options) {
     const std::size_t first = line.find_first_not_of(" \t");
     if (first == std::string::npos || line[first] == '#') continue;
     logio::splitFields(std::string_view(line).substr(first), f);
+    if (f.empty()) continue;  // only '\r' characters (splitFields skips them too)
     ++log.stats.entries;
     if (f[0] == "Odometry") {
       if (f.size() != 4)
@@ -69,6 +71,10 @@ Log readDpslamLog(const std::string& path, const LogReadOptions& options) {
         const double r = number(f[i + 2], "Laser reading " + std::to_string(i));
         if (r < 0)
           fail("Laser reading " + std::to_string(i) + " is negative: " + std::string(f[i + 2]));
+        // Ranges are kept as float: beyond its range the value would become infinite.
+        if (r > std::numeric_limits<float>::max())
+          fail("Laser reading " + std::to_string(i) +
+               " is absurdly large: " + std::string(f[i + 2]));
         scan.ranges_m[i] = static_cast<float>(r);
         const bool ok = r > 0 && r < max_range;
         scan.valid[i] = ok;

@@ -36,7 +36,8 @@ std::vector<double> parseNumberLine(const std::string& line, const std::string& 
     char* end = nullptr;
     errno = 0;
     const double v = std::strtod(s, &end);
-    if (end == s || *end != '\0')
+    // A token with a NUL byte inside: strtod stops there, the rest must not be ignored.
+    if (end == s || end != s + tokens[c].size())
       throw UserError(where() + "column " + std::to_string(c + 1) + " '" + tokens[c] +
                       "' is not a number");
     if (!std::isfinite(v) || errno == ERANGE)

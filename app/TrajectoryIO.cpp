@@ -20,15 +20,26 @@ std::string formatTime(double t) {
 }
 }  // namespace
 
+/// A coordinate: 9 decimals (nanometres), or 17 significant digits when that is shorter and
+/// exact (|v| >= 1e15: "%.9f" of 1e300 is 310 characters, which once overflowed the line buffer).
+static std::string formatCoordinate(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), std::abs(v) < 1e15 ? "%.9f" : "%.17g", v);
+  return buf;
+}
+
 std::string formatTum(const std::vector<StampedPose>& trajectory) {
   std::string out = "# timestamp x y z qx qy qz qw\n";
   out.reserve(out.size() + trajectory.size() * 96);
-  char buf[256];
+  char buf[96];
   for (const StampedPose& p : trajectory) {
     const double h = 0.5 * p.pose.theta_rad;
-    std::snprintf(buf, sizeof(buf), " %.9f %.9f 0 0 0 %.12f %.12f\n", p.pose.x_m, p.pose.y_m,
-                  std::sin(h), std::cos(h));
+    std::snprintf(buf, sizeof(buf), " 0 0 0 %.12f %.12f\n", std::sin(h), std::cos(h));
     out += formatTime(p.t_s);
+    out += ' ';
+    out += formatCoordinate(p.pose.x_m);
+    out += ' ';
+    out += formatCoordinate(p.pose.y_m);
     out += buf;
   }
   return out;
