@@ -188,18 +188,35 @@ void writeOctomapBt(const std::string& path, const GridExport& grid, double heig
   const double r = grid.resolution_m;
   octomap::OcTree tree(r);
   const int layers = std::max(1, static_cast<int>(std::ceil(height_m / r - 1e-9)));
-  for (int y = 0; y < grid.height; ++y)
-    for (int x = 0; x < grid.width; ++x) {
-      const double p = static_cast<double>(grid.at(x, y));
-      const bool occupied = p >= kOccupiedThreshold;
-      const bool free = include_free && p >= 0 && p <= kFreeThreshold;
-      if (!occupied && !free) continue;
-      const double cx = grid.origin_x_m + (x + 0.5) * r;
-      const double cy = grid.origin_y_m + (y + 0.5) * r;
-      for (int k = 0; k < layers; ++k)
-        tree.updateNode(octomap::point3d(static_cast<float>(cx), static_cast<float>(cy),
-                                         static_cast<float>((k + 0.5) * r)),
-                        occupied, true);
+  // Columns are added in square blocks and the tree pruned as it grows: uniform blocks collapse
+  // into single nodes, so memory follows the pruned tree, not every voxel (at 1 cm, 0.5 m of
+  // height is 50 voxels a cell: unpruned, a room-sized map took 490 MB).
+  constexpr int kBlock = 64;
+  std::size_t since_prune = 0, pruned_nodes = 0;
+  for (int by = 0; by < grid.height; by += kBlock)
+    for (int bx = 0; bx < grid.width; bx += kBlock) {
+      for (int y = by; y < std::min(by + kBlock, grid.height); ++y)
+        for (int x = bx; x < std::min(bx + kBlock, grid.width); ++x) {
+          const double p = static_cast<double>(grid.at(x, y));
+          const bool occupied = p >= kOccupiedThreshold;
+          const bool free = include_free && p >= 0 && p <= kFreeThreshold;
+          if (!occupied && !free) continue;
+          const double cx = grid.origin_x_m + (x + 0.5) * r;
+          const double cy = grid.origin_y_m + (y + 0.5) * r;
+          for (int k = 0; k < layers; ++k)
+            tree.updateNode(octomap::point3d(static_cast<float>(cx), static_cast<float>(cy),
+                                             static_cast<float>((k + 0.5) * r)),
+                            occupied, true);
+          since_prune += static_cast<std::size_t>(layers);
+        }
+      // Pruning visits the whole tree: prune once the voxels added since the last pruning
+      // outnumber the nodes it left, so that the total cost stays linear.
+      if (since_prune > std::max<std::size_t>(100000, pruned_nodes)) {
+        tree.updateInnerOccupancy();
+        tree.prune();
+        pruned_nodes = tree.size();
+        since_prune = 0;
+      }
     }
   tree.updateInnerOccupancy();
   tree.prune();

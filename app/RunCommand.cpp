@@ -18,6 +18,7 @@
 #include "dpmap/ParticleFilter.h"
 #include "models/SensorModels.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -232,6 +233,10 @@ RunOutcome runFilter(const RunSettings& s, const Log& log, const dpmap::MotionMo
     writeMapWithPathPng(out("map_path.png"), grid, path_poses, &odom_poses);
     writeGridmapGz(out("map.gridmap.gz"), grid);
     writePgmYaml(out("map.pgm"), out("map.yaml"), grid);
+    const auto occupied = std::count_if(grid.p_occupied.begin(), grid.p_occupied.end(),
+                                        [](float p) { return p >= kOccupiedThreshold; });
+    checkOctomapMemory(out("map.bt"), static_cast<std::size_t>(occupied), grid.resolution_m,
+                       s.octomap_height_m, s.limits, residentMegabytes());
     writeOctomapBt(out("map.bt"), grid, s.octomap_height_m);
   }
 

@@ -175,6 +175,20 @@ void checkExportMemory(const MapBounds& bounds, double export_resolution_m, cons
                     " MB: set [output] export_resolution_m larger");
 }
 
+void checkOctomapMemory(const std::string& path, std::size_t occupied_cells, double resolution_m,
+                        double height_m, const RunLimits& limits, double rss_mb) {
+  const double layers = std::max(1.0, std::ceil(height_m / resolution_m - 1e-9));
+  const double voxels = static_cast<double>(occupied_cells) * layers;
+  const double mb = voxels * 50.0 / (1024.0 * 1024.0);
+  if (rss_mb + mb > limits.max_memory_mb)
+    throw UserError(
+        path + ": " + Json::number(voxels) + " voxels (" + std::to_string(occupied_cells) +
+        " occupied cells x " + Json::number(layers) + " layers) may need " +
+        Json::number(std::round(mb)) +
+        " MB, over [limits] max_memory_mb = " + Json::number(std::round(limits.max_memory_mb)) +
+        " MB: lower [output] octomap_height_m or raise [output] export_resolution_m");
+}
+
 double scanReach(const models::RangeScanData& scan, double no_return_trace_m) {
   double offset = 0, reading = 0;
   for (const models::RangeBeam& b : scan.beams) {

@@ -104,6 +104,12 @@ class MapBounds {
 void checkExportMemory(const MapBounds& bounds, double export_resolution_m, const RunLimits& limits,
                        double rss_mb);
 
+/// Refuses (UserError naming [output] octomap_height_m) an OctoMap export whose voxels
+/// (occupied cells x height / resolution, about 50 bytes each before pruning) would not fit
+/// in the memory left under the limit.
+void checkOctomapMemory(const std::string& path, std::size_t occupied_cells, double resolution_m,
+                        double height_m, const RunLimits& limits, double rss_mb);
+
 /// The farthest a sensor model can write from the robot with this scan (m): the sensors'
 /// offsets plus the longest reading (no-return beams: min(max range, no_return_trace_m)),
 /// plus one metre of margin.

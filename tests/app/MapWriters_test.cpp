@@ -1,5 +1,6 @@
 #include "app/MapWriters.h"
 #include "app/Config.h"
+#include "app/RunSupport.h"
 
 #include <mrpt/io/CFileGZInputStream.h>
 #include <mrpt/maps/COccupancyGridMap2D.h>
@@ -10,6 +11,10 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include <sys/wait.h>
+#include <unistd.h>
+#include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -186,4 +191,48 @@ TEST_F(MapWritersTest, InvalidGridsAreErrors) {
   EXPECT_THROW(dpslam::writeMapPng((dir_ / "no" / "such" / "dir.png").string(), sampleGrid()),
                UserError);
   EXPECT_FALSE(fs::exists(path("a.png")));
+}
+
+// Found by the soak run (100,000 steps, thesis-binary at 1 cm): writing map.bt took 490 MB, as
+// OctoMap held every voxel of every column (187,000 occupied cells x 50 layers) before pruning.
+// Pruning as the columns are added keeps it to the pruned tree (here 4.4 million voxels: about
+// 230 MB unpruned). Measured in a child process (peak RSS is a per-process high-water mark).
+TEST_F(MapWritersTest, OctomapOfALargeDenseMapStaysSmallInMemory) {
+  dpslam::GridExport g;
+  g.resolution_m = 0.01;
+  g.width = 320;
+  g.height = 300;
+  g.p_occupied.assign(static_cast<std::size_t>(g.width) * g.height, 0.0f);
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x)
+      // Occupied, but for a free line every 50 cells (what the degenerate soak map looks like:
+      // large occupied areas).
+      if (x % 50 != 7 && y % 50 != 5) g.p_occupied[static_cast<std::size_t>(y) * g.width + x] = 1;
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const double before = dpslam::peakResidentMegabytes();
+    dpslam::writeOctomapBt(path("dense.bt"), g, 0.5);
+    const double grew = dpslam::peakResidentMegabytes() - before;
+    if (::write(fds[1], &grew, sizeof grew) != sizeof grew) ::_exit(1);
+    ::_exit(0);
+  }
+  double grew = -1;
+  ASSERT_EQ(::read(fds[0], &grew, sizeof grew), static_cast<ssize_t>(sizeof grew));
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  EXPECT_GE(grew, 0);
+  EXPECT_LT(grew, 60.0) << "MB";
+  std::printf(
+      "map.bt of %zu occupied voxels: peak RSS grew by %.1f MB\n",
+      static_cast<std::size_t>(std::count(g.p_occupied.begin(), g.p_occupied.end(), 1.0f)) * 50,
+      grew);
+  octomap::OcTree tree(path("dense.bt"));
+  EXPECT_GT(tree.getNumLeafNodes(), 1000u);
+  // A voxel of a column is occupied, one on a free line is not.
+  const auto* inside = tree.search(0.005, 0.005, 0.25);
+  ASSERT_NE(inside, nullptr);
+  EXPECT_TRUE(tree.isNodeOccupied(inside));
+  EXPECT_EQ(tree.search(0.075, 0.105, 0.25), nullptr);
 }

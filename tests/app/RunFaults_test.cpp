@@ -541,6 +541,32 @@ TEST(RunFaults, FilterLargerThanMemoryIsRefusedNamingTheKey) {
   fs::remove_all(dir);
 }
 
+TEST(RunFaults, OctomapLargerThanTheMemoryLimitIsRefusedNotBuilt) {
+  // 1 cm cells extruded 100 m high: 10,000 voxels per occupied cell, some 2 GB. The run keeps
+  // its other outputs and fails naming the key, instead of filling the memory.
+  const fs::path dir = tempDir("octomap");
+  const fs::path ini = dir / "binary.ini", out = dir / "out";
+  std::string text = slurp(kDefault);
+  text.erase(text.find("cone_rays"),
+             text.find('\n', text.find("cone_rays")) - text.find("cone_rays"));
+  text.replace(text.find("../datasets"), 11, kSource + "/datasets");
+  std::ofstream(ini) << text;
+  const Result r = runToEnd(
+      {ini.string(), "--set", "sensor.model=thesis-binary", "--set", "sensor.resolution_m=0.01",
+       "--set", "input.max_steps=300", "--set", "filter.particles=10", "--set",
+       "limits.max_memory_mb=400", "--set", "output.octomap_height_m=100", "--set",
+       "output.progress=off", "--out", out.string()},
+      dir);
+  expectCleanFailure(r, (out / "map.bt").string() + ": ");
+  EXPECT_NE(r.err.find("[output] octomap_height_m"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out / "map.bt"));
+  EXPECT_EQ(tumPoses(out / "trajectory.tum"), 300u);
+  const std::string summary = summaryOf(out);
+  EXPECT_NE(summary.find("\"status\": \"failed\""), std::string::npos) << summary;
+  expectNoPartialFiles(out);
+  fs::remove_all(dir);
+}
+
 TEST(RunFaults, LimitKeysAreValidated) {
   const fs::path dir = tempDir("limit_keys");
   for (const auto& [set, key] : std::vector<std::pair<std::string, std::string>>{

@@ -6,7 +6,6 @@
 #include "tests/fuzz/FuzzSupport.h"
 #include "tests/fuzz/FuzzTargets.h"
 
-#include <cstdlib>
 
 namespace dpslam::fuzz {
 namespace {
@@ -18,8 +17,6 @@ void readAs(const char* target, const std::string& format, const uint8_t* data, 
   for (const std::size_t max_steps : {std::size_t{0}, std::size_t{2}}) {
     LogReadOptions o;
     o.max_steps = max_steps;
-    static const bool no_sandbox = std::getenv("DPSLAM_FUZZ_NO_SANDBOX") != nullptr;
-    o.isolate_rawlog = !no_sandbox;
     try {
       const Log log = readLog(path, format, o);
       checkLog(target, log);
