@@ -20,6 +20,7 @@
 #include "dpmap/ParticleFilter.h"
 #include "models/SensorModels.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -161,6 +162,10 @@ void writeOutputs(const RunSettings& s, const Log& log, const RunOutput& r, int 
     writeMapWithPathPng(out("map_path.png"), r.grid, path_poses, &odom_poses);
     writeGridmapGz(out("map.gridmap.gz"), r.grid);
     writePgmYaml(out("map.pgm"), out("map.yaml"), r.grid);
+    const auto occupied = std::count_if(r.grid.p_occupied.begin(), r.grid.p_occupied.end(),
+                                        [](float p) { return p >= kOccupiedThreshold; });
+    checkOctomapMemory(out("map.bt"), static_cast<std::size_t>(occupied), r.grid.resolution_m,
+                       s.octomap_height_m, s.limits, residentMegabytes());
     writeOctomapBt(out("map.bt"), r.grid, s.octomap_height_m);
   }
 
