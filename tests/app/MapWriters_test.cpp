@@ -193,6 +193,18 @@ TEST_F(MapWritersTest, InvalidGridsAreErrors) {
   EXPECT_FALSE(fs::exists(path("a.png")));
 }
 
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kAsan = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kAsan = true;
+#else
+constexpr bool kAsan = false;
+#endif
+#else
+constexpr bool kAsan = false;
+#endif
+
 // Found by the soak run (100,000 steps, thesis-binary at 1 cm): writing map.bt took 490 MB, as
 // OctoMap held every voxel of every column (187,000 occupied cells x 50 layers) before pruning.
 // Pruning as the columns are added keeps it to the pruned tree (here 4.4 million voxels: about
@@ -223,7 +235,10 @@ TEST_F(MapWritersTest, OctomapOfALargeDenseMapStaysSmallInMemory) {
   int status = 0;
   ::waitpid(pid, &status, 0);
   EXPECT_GE(grew, 0);
-  EXPECT_LT(grew, 60.0) << "MB";
+  // AddressSanitizer keeps freed memory in quarantine (256 MB): RSS says nothing there.
+  if (!kAsan) {
+    EXPECT_LT(grew, 60.0) << "MB";
+  }
   std::printf(
       "map.bt of %zu occupied voxels: peak RSS grew by %.1f MB\n",
       static_cast<std::size_t>(std::count(g.p_occupied.begin(), g.p_occupied.end(), 1.0f)) * 50,
