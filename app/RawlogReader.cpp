@@ -327,7 +327,7 @@ class RawlogParser {
 };
 
 /// The sandbox of rawlog reading: a child that reads a file as readRawlog would, under a memory
-/// budget of 32 MB plus 16 times the file's decompressed size (a real object never needs much
+/// budget of 16 MB plus 16 times the file's decompressed size (a real object never needs much
 /// more memory than its bytes), at most the request's limit.
 Sandbox& rawlogSandbox() {
   static Sandbox sandbox(
@@ -350,7 +350,7 @@ Sandbox& rawlogSandbox() {
           // A broken file: the parser below reports it, with the entry.
         }
         const double limit_mb = o.max_memory_mb > 0 ? o.max_memory_mb : 0.8 * machineMemoryMb();
-        limitAddressSpaceGrowth(std::min(limit_mb, 32.0 + 16.0 * bytes / 1048576.0));
+        limitAddressSpaceGrowth(std::min(limit_mb, 16.0 + 16.0 * bytes / 1048576.0));
         RawlogParser p(path, o);
         p.on_entry = report;
         p.run();

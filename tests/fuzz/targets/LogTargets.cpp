@@ -6,15 +6,17 @@
 #include "tests/fuzz/FuzzSupport.h"
 #include "tests/fuzz/FuzzTargets.h"
 
-
 namespace dpslam::fuzz {
 namespace {
 
-/// Reads the input as `format`, whole and with max_steps = 2 (the readers stop early then, a
-/// separate code path), and checks the result or the error.
+/// Reads the input as `format`, whole and (text logs) with max_steps = 2 (the readers stop
+/// early then, a separate code path), and checks the result or the error.
 void readAs(const char* target, const std::string& format, const uint8_t* data, std::size_t size) {
   const std::string& path = inputAsFile(data, size);
   for (const std::size_t max_steps : {std::size_t{0}, std::size_t{2}}) {
+    // The rawlog reader's early stop is a plain loop exit, and each rawlog read costs a sandbox
+    // round trip: rawlogs are read whole only.
+    if (max_steps > 0 && format == "rawlog") break;
     LogReadOptions o;
     o.max_steps = max_steps;
     try {
