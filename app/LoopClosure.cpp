@@ -26,9 +26,9 @@ void forEachEndpoint(const LogStep& step, const dpmap::Pose2& pose, double max_r
 }  // namespace
 
 ScanAgreement scanAgreement(const Log& log, const std::vector<dpmap::Pose2>& poses,
-                            std::size_t early_begin, std::size_t early_end,
-                            std::size_t late_begin, std::size_t late_end, double max_range_m,
-                            double resolution_m, int radius_cells) {
+                            std::size_t early_begin, std::size_t early_end, std::size_t late_begin,
+                            std::size_t late_end, double max_range_m, double resolution_m,
+                            int radius_cells) {
   if (poses.size() != log.steps.size())
     throw dpmap::InvalidArgument("scanAgreement: one pose per log step is needed");
   if (early_end > log.steps.size() || late_end > log.steps.size() || early_begin > early_end ||

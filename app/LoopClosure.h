@@ -25,8 +25,8 @@ struct ScanAgreement {
 /// Endpoints are compared on a grid of `resolution_m`: a late endpoint agrees if an early
 /// endpoint lies in a cell within `radius_cells` (Chebyshev) of its own.
 ScanAgreement scanAgreement(const Log& log, const std::vector<dpmap::Pose2>& poses,
-                            std::size_t early_begin, std::size_t early_end,
-                            std::size_t late_begin, std::size_t late_end, double max_range_m,
-                            double resolution_m, int radius_cells);
+                            std::size_t early_begin, std::size_t early_end, std::size_t late_begin,
+                            std::size_t late_end, double max_range_m, double resolution_m,
+                            int radius_cells);
 
 }  // namespace dpslam

@@ -15,8 +15,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <random>
 #include <cstddef>
+#include <random>
 #include <vector>
 
 namespace dpmap {
@@ -64,8 +64,8 @@ SegmentSummary summarizeSegment(const ParticleFilter<Cell>& low, std::size_t ste
 
 /// How the high level proposes and scores a segment.
 struct HighLevelOptions {
-  std::size_t scan_stride = 1;    ///< score and insert every n-th scan of a segment
-  double start_sigma_xy_m = 0;    ///< std of a perturbation of the segment's start position
+  std::size_t scan_stride = 1;       ///< score and insert every n-th scan of a segment
+  double start_sigma_xy_m = 0;       ///< std of a perturbation of the segment's start position
   double start_sigma_theta_rad = 0;  ///< ... and of its start heading
   void validate() const {
     if (scan_stride == 0) throw InvalidArgument("HighLevelFilter: scan_stride must be >= 1");

@@ -158,3 +158,34 @@ TEST(BatchRun, CollectMergesResultsFromSeveralMachines) {
 }
 
 }  // namespace
+
+namespace {
+
+// Every experiment file shipped in config/experiments/ (those behind the README's numbers) is
+// valid as it stands: `--list` checks the experiment, each dataset's compare config and every
+// override, and runs nothing. Files reading the Freiburg logs of ../shared/ (not bundled) may
+// only fail because that data is absent.
+TEST(BatchShipped, ExperimentFilesAreValid) {
+  const fs::path d = tempDir("shipped");
+  const bool shared = fs::exists(fs::path(kSource) / "../shared/datasets/carmen/intel.clf.gz");
+  std::size_t checked = 0;
+  for (const auto& e : fs::directory_iterator(fs::path(kSource) / "config/experiments")) {
+    if (e.path().extension() != ".ini") continue;
+    ++checked;
+    std::string err;
+    const int rc =
+        dpslam("batch " + e.path().string() + " --list --out " + (d / "out").string(), d, &err);
+    const bool needs_shared = slurp(e.path()).find("compare-intel") != std::string::npos ||
+                              slurp(e.path()).find("compare-mit-csail") != std::string::npos;
+    if (rc != 0 && needs_shared && !shared) {
+      EXPECT_NE(err.find("shared/datasets/carmen/"), std::string::npos) << err;
+      EXPECT_NE(err.find("no such file"), std::string::npos) << err;
+      continue;
+    }
+    EXPECT_EQ(rc, 0) << e.path() << ": " << err;
+  }
+  EXPECT_GE(checked, 3u);
+  fs::remove_all(d);
+}
+
+}  // namespace
