@@ -32,6 +32,12 @@ std::vector<std::string> words(const std::string& s) {
 
 const std::vector<std::string> kMethods = {"dpslam", "rbpf"};
 
+std::string formatCount(double n) {
+  char b[64];
+  std::snprintf(b, sizeof b, n < 1e15 ? "%.0f" : "%.3g", n);
+  return b;
+}
+
 }  // namespace
 
 Experiment loadExperiment(const std::string& path) {
@@ -117,7 +123,25 @@ Experiment loadExperiment(const std::string& path) {
   std::sort(e.params.begin(), e.params.end(),
             [](const BatchParam& a, const BatchParam& b) { return a.name < b.name; });
   cfg.requireAllKeysUsed();
+  // The product is refused before it is expanded: a few long value lists would otherwise ask
+  // for more runs (and memory) than any machine has.
+  const double runs = experimentRunCount(e);
+  if (runs > static_cast<double>(kMaxBatchRuns))
+    throw UserError(path + ": the experiment has " + formatCount(runs) +
+                    " runs (datasets x methods x parameter values x seeds); at most " +
+                    std::to_string(kMaxBatchRuns) + " are allowed");
   return e;
+}
+
+double experimentRunCount(const Experiment& e) {
+  double total = 0;
+  for (const auto& m : e.methods) {
+    double per = static_cast<double>(e.seeds.size());
+    for (const auto& p : e.params)
+      if (p.key_for_method.count(m)) per *= static_cast<double>(p.values.size());
+    total += per;
+  }
+  return total * static_cast<double>(e.datasets.size());
 }
 
 std::string runId(const std::string& dataset, const std::string& method,

@@ -35,6 +35,12 @@ struct Experiment {
   std::vector<BatchParam> params;  ///< sorted by name
 };
 
+/// The most runs an experiment may have (checked by loadExperiment before expanding it).
+constexpr std::size_t kMaxBatchRuns = 100000;
+
+/// The number of runs expandRuns(e) gives (as a double: it may be astronomically large).
+double experimentRunCount(const Experiment& e);
+
 /// Reads and checks an experiment file (see config/batch-track.ini). Every key is checked;
 /// errors name file, section and key. Relative paths are relative to the file's folder.
 Experiment loadExperiment(const std::string& path);

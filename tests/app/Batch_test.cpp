@@ -118,6 +118,22 @@ TEST(Batch, ExperimentErrorsNameTheKey) {
                 "dpslam = filter.particles\n")
                 .find("[param.p] values: '1' repeated"),
             std::string::npos);
+  // A product too large to expand is refused before it is (seen while writing fuzz_experiment:
+  // three lists of a few hundred values asked for tens of millions of runs, gigabytes of memory).
+  std::string many;
+  for (int i = 0; i < 100; ++i) many += std::to_string(i) + " ";
+  const std::string huge =
+      "[batch]\nseeds = 1 2\nmethods = dpslam\n[dataset.a]\nconfig = " + kCompareCfg +
+      "\n[param.p]\nvalues = " + many + "\ndpslam = filter.particles\n[param.q]\nvalues = " + many +
+      "\ndpslam = sensor.sigma_m\n[param.r]\nvalues = " + many + "\ndpslam = sensor.resolution_m\n";
+  EXPECT_NE(err(huge).find("the experiment has 2000000 runs"), std::string::npos) << err(huge);
+  // Just at the limit is fine: 100 x 100 x 5 seeds x 2 methods = 100,000 runs.
+  const std::string limit = "[batch]\nseeds = 1 2 3 4 5\n[dataset.a]\nconfig = " + kCompareCfg +
+                            "\n[param.p]\nvalues = " + many +
+                            "\ndpslam = filter.particles\nrbpf = MappingApplication.sampleSize\n"
+                            "[param.q]\nvalues = " +
+                            many + "\ndpslam = sensor.sigma_m\nrbpf = MappingApplication.BETA\n";
+  EXPECT_EQ(err(limit), "no error");
 }
 
 void writeText(const fs::path& p, const std::string& s) {

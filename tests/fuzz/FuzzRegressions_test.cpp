@@ -82,6 +82,8 @@ TEST(FuzzRegressions, TheSeedSourcesPass) {
       {"config",
        {kSource / "config/default.ini", kSource / "config/loop5.ini",
         kSource / "config/mrpt-malaga.ini", d / "track/track.effective.ini"}},
+      {"experiment",
+       {kSource / "config/batch-track.ini", kSource / "config/experiments/sonar-worlds.ini"}},
   };
   for (const auto& [target, files] : sources)
     for (const fs::path& f : files) {

@@ -27,7 +27,7 @@ struct Target {
   TargetFn fn;
 };
 
-/// carmen, dpslam_log, rawlog, detect, tum, relations, config.
+/// carmen, dpslam_log, rawlog, detect, tum, relations, config, experiment.
 const std::vector<Target>& targets();
 /// The target named `name`, or nullptr.
 const Target* findTarget(const std::string& name);
@@ -39,5 +39,6 @@ void detect(const uint8_t* data, std::size_t size);
 void tum(const uint8_t* data, std::size_t size);
 void relations(const uint8_t* data, std::size_t size);
 void config(const uint8_t* data, std::size_t size);
+void experiment(const uint8_t* data, std::size_t size);
 
 }  // namespace dpslam::fuzz

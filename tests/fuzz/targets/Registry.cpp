@@ -3,9 +3,10 @@
 namespace dpslam::fuzz {
 
 const std::vector<Target>& targets() {
-  static const std::vector<Target> t = {
-      {"carmen", carmen}, {"dpslam_log", dpslamLog}, {"rawlog", rawlog}, {"detect", detect},
-      {"tum", tum},       {"relations", relations},  {"config", config}};
+  static const std::vector<Target> t = {{"carmen", carmen}, {"dpslam_log", dpslamLog},
+                                        {"rawlog", rawlog}, {"detect", detect},
+                                        {"tum", tum},       {"relations", relations},
+                                        {"config", config}, {"experiment", experiment}};
   return t;
 }
 
