@@ -59,7 +59,8 @@ config/compare-malaga.ini, which document every key):
   [rbpf]    MRPT's side: mrpt_section (MappingApplication) names the MRPT rbpf-slam
             section, which with its '<section>_*' sections is handed to MRPT's own loader
             unchanged (paste your rbpf-slam config); or mrpt_config = FILE for a separate
-            MRPT INI; motion_section (motion) names a section with the odometry model of
+            MRPT INI (keys of such sections here then override the file's, e.g.
+            --set MappingApplication.sampleSize=40); motion_section (motion) names a section with the odometry model of
             MRPT's actions (model = mrpt_gaussian | thrun and their parameters);
             seed and initial_pose default to [filter]'s; split_sonar (true): one
             CObservationRange per sonar; progress

@@ -109,8 +109,8 @@ CompareSetup loadCompareSetup(const std::string& config_path,
   r << sectionBlock(cfg, "rbpf", rb);
   if (c.rbpf.motion_section != "rbpf" && c.rbpf.motion_section != "input")
     r << sectionBlock(cfg, c.rbpf.motion_section, {});
-  if (c.rbpf.mrpt_config_path.empty())
-    for (const auto& s : mrptSections(cfg, c.rbpf.mrpt_section)) r << sectionBlock(cfg, s, {});
+  // With [rbpf] mrpt_config these sections hold only overrides of the file's keys.
+  for (const auto& s : mrptSections(cfg, c.rbpf.mrpt_section)) r << sectionBlock(cfg, s, {});
   c.rbpf_ini = r.str();
   return c;
 }

@@ -136,10 +136,16 @@ RbpfSettings loadRbpfSettings(Config& cfg, const std::string& config_path) {
           (std::filesystem::path(config_path).parent_path() / p).lexically_normal().string();
     Config::fromFile(s.mrpt_config_path);  // readable and well-formed (errors name the line)
     s.mrpt_ini_text = readFileMaybeGz(s.mrpt_config_path);
-    if (!mrptSections(cfg, s.mrpt_section).empty())
-      throw UserError(cfg.where("rbpf", "mrpt_config") + ": the MRPT configuration is in " +
-                      s.mrpt_config_path + ", but this file has a [" + s.mrpt_section +
-                      "] section too: keep one");
+    // Keys of this config's MRPT sections (e.g. --set MappingApplication.sampleSize=40, or a
+    // batch parameter) override the file's, key by key.
+    const auto secs = mrptSections(cfg, s.mrpt_section);
+    if (!secs.empty()) {
+      mrpt::config::CConfigFileMemory merged(s.mrpt_ini_text);
+      for (const auto& sec : secs)
+        for (const auto& key : cfg.keys(sec)) merged.write(sec, key, cfg.getString(sec, key, ""));
+      for (const auto& sec : secs) cfg.markSectionUsed(sec);
+      merged.getContent(s.mrpt_ini_text);
+    }
   } else {
     const auto secs = mrptSections(cfg, s.mrpt_section);
     for (const auto& sec : secs) cfg.markSectionUsed(sec);

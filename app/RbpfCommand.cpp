@@ -58,7 +58,8 @@ config sections:
   [input]    as for 'dpslam run' (log, format, sensor, max_steps, laser/sonar_max_range_m)
   [rbpf]     mrpt_section    section of the MRPT rbpf-slam config (MappingApplication);
                              it and its '<section>_*' sections go to MRPT's own loader
-             mrpt_config     a separate MRPT rbpf-slam INI instead (relative to CONFIG.ini)
+             mrpt_config     a separate MRPT rbpf-slam INI instead (relative to CONFIG.ini);
+                             keys of '<section>*' sections in CONFIG.ini override its keys
              seed            seeds MRPT's random generator (1)
              initial_pose    odometry | zero | 'x y theta' (odometry)
              motion_section  section with the odometry model of MRPT's actions (motion):

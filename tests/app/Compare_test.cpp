@@ -216,6 +216,40 @@ TEST(Compare, RunsBothMethodsAndReportsWhatAnIndependentEvaluationFinds) {
   EXPECT_NE(slurp(out / "rbpf/config.in.ini").find(log_line), std::string::npos);
 }
 
+// MRPT's 224-step laser rawlog (mrpt-common) with config/compare-malaga.ini as shipped, whose
+// MRPT side is MRPT's stock config file: shortened, and MRPT's particle count overridden with
+// --set on top of that file. Both reports are written; the final-pose error of each method is
+// the one of its own trajectory file against [groundtruth] final_pose.
+TEST(Compare, MrptRawlogWithTheStockMrptConfigAndAnOverride) {
+  const std::string rawlog =
+      "/usr/share/mrpt/datasets/2006-01ENE-21-SENA_Telecom Faculty_one_loop_only.rawlog";
+  if (!fs::exists(rawlog)) GTEST_SKIP() << "mrpt-common not installed";
+  const fs::path d = tempDir("malaga");
+  const fs::path out = d / "cmp";
+  const Result r = dpslam("compare " + kSource +
+                              "/config/compare-malaga.ini --set input.max_steps=30"
+                              " --set filter.particles=4 --set MappingApplication.sampleSize=3"
+                              " --set output.progress=off --set rbpf.progress=off --out " +
+                              out.string(),
+                          d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"report.md", "report.html", "compare.json", "maps.png"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  const dpslam::Json j = dpslam::Json::parse(slurp(out / "compare.json"), "compare.json");
+  EXPECT_EQ(jnum(j, "dpslam.summary.particles"), 4);
+  EXPECT_EQ(jnum(j, "rbpf.summary.particles"), 3);  // the override won over the stock file's 25
+  const double ref_x = 3.45, ref_y = -18.04;        // [groundtruth] final_pose
+  for (const char* m : {"dpslam", "rbpf"}) {
+    const auto est = dpslam::readTumTrajectory((out / m / "trajectory.tum").string());
+    ASSERT_EQ(est.size(), 30u) << m;
+    EXPECT_NEAR(jnum(j, std::string(m) + ".final_error_m"),
+                std::hypot(est.back().pose.x_m - ref_x, est.back().pose.y_m - ref_y), 1e-6)
+        << m;
+  }
+  EXPECT_NE(slurp(out / "report.md").find("final pose error"), std::string::npos);
+  fs::remove_all(d);
+}
+
 TEST(Compare, BadInputIsAOneLineErrorAndLeavesNoOutput) {
   const fs::path d = tempDir("bad");
   const auto expectError = [&](const std::string& extra, const std::string& what) {

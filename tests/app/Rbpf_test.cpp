@@ -153,6 +153,29 @@ TEST(Rbpf, StockMrptConfigLoadsThroughMrptsOwnLoader) {
   }
 }
 
+// With [rbpf] mrpt_config, keys of the config's own MRPT sections (a --set, a batch parameter)
+// override the file's key by key; the file's other keys stay.
+TEST(Rbpf, MrptConfigFileKeysAreOverriddenByTheConfigsSections) {
+  const std::string stock =
+      "/usr/share/mrpt/config_files/rbpf-slam/gridmapping_optimal_sampling.ini";
+  if (!std::filesystem::exists(stock)) GTEST_SKIP() << "mrpt-apps not installed";
+  Config cfg = Config::fromText("[input]\nlog = x.rawlog\n[rbpf]\nmrpt_config = " + stock +
+                                    "\nmotion_section = m\n[m]\nmodel = thrun\n",
+                                "t.ini");
+  const RbpfSettings plain = loadRbpfSettings(cfg, "t.ini");
+  const auto o1 = loadMrptRbpfOptions(plain.mrpt_ini_text, "MappingApplication", stock);
+  EXPECT_EQ(mrptParticleCount(o1), 25u);
+  cfg.applyOverride("MappingApplication.sampleSize=7");
+  cfg.applyOverride("MappingApplication_occupancyGrid_00_creationOpts.resolution=0.2");
+  const RbpfSettings s = loadRbpfSettings(cfg, "t.ini");
+  const auto o = loadMrptRbpfOptions(s.mrpt_ini_text, "MappingApplication", stock);
+  EXPECT_EQ(mrptParticleCount(o), 7u);
+  EXPECT_NEAR(mrptGridResolution(o), 0.2, 1e-6);
+  EXPECT_EQ(o.PF_options.PF_algorithm, mrpt::bayes::CParticleFilter::pfAuxiliaryPFOptimal);
+  EXPECT_NEAR(o.insertionLinDistance, 1.0, 1e-6);
+  EXPECT_NO_THROW(cfg.requireAllKeysUsed());
+}
+
 TEST(Rbpf, MrptSectionsAndMotionModel) {
   Config cfg = Config::fromText(
       "[input]\nlog = x.rawlog\n[rbpf]\nmotion_section = m\nseed = 7\n[m]\nmodel = thrun\n"
