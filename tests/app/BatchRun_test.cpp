@@ -9,6 +9,8 @@
 
 #include <sys/wait.h>
 #include <unistd.h>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -125,6 +127,63 @@ TEST(BatchRun, RunsInParallelRecordsFailuresAndResumes) {
                 (out / "runs" / "track__dpslam__particles=2__sensor_model=thesis-binary__seed=1")
                     .string()),
             dpslam::RunState::Failed);
+}
+
+// The tiny batch: 2 datasets (both bundled sonar worlds) x 2 particle counts x 2 seeds
+// x both methods = 16 runs of 15 steps. It runs, the summary's mean ± std over seeds is that of
+// results.csv, a second invocation resumes (runs nothing), and --collect merges.
+TEST(BatchRun, TwoDatasetsTwoParticleCountsTwoSeedsRunResumeAndCollect) {
+  const fs::path d = tempDir("grid");
+  const std::string exp = (d / "exp.ini").string();
+  std::ofstream(exp) << "[batch]\ndatasets = track office\nmethods = dpslam rbpf\nseeds = 1 2\n"
+                     << "[dataset.track]\nconfig = " << kSource << "/config/compare-track.ini\n"
+                     << "set = input.max_steps=15 output.progress=off rbpf.progress=off\n"
+                     << "[dataset.office]\nconfig = " << kSource << "/config/compare-office.ini\n"
+                     << "set = input.max_steps=15 output.progress=off rbpf.progress=off\n"
+                     << "[param.particles]\nvalues = 2 3\ndpslam = filter.particles\n"
+                     << "rbpf = MappingApplication.sampleSize\n";
+  const fs::path out = d / "out";
+  std::string err;
+  ASSERT_EQ(dpslam("batch " + exp + " --jobs 2 --out " + out.string(), d, &err), 0) << err;
+  const auto rows = results(out);
+  ASSERT_EQ(rows.size(), 16u);
+  for (const auto& r : rows) {
+    EXPECT_EQ(r.status, "ok") << r.run_id << ": " << r.error;
+    EXPECT_EQ(r.values.at("steps"), 15) << r.run_id;
+    EXPECT_EQ(std::to_string(static_cast<int>(r.values.at("particles"))), r.params[0].second);
+  }
+  // Mean ± sample std over the two seeds, as summary.md prints it, from results.csv.
+  const std::string md = slurp(out / "summary.md");
+  for (const char* ds : {"track", "office"})
+    for (const char* method : {"dpslam", "rbpf"})
+      for (const char* n : {"2", "3"}) {
+        std::vector<double> e;
+        for (const auto& r : rows)
+          if (r.dataset == ds && r.method == method && r.params[0].second == n)
+            e.push_back(r.values.at("primary_error_m"));
+        ASSERT_EQ(e.size(), 2u);
+        const double mean = (e[0] + e[1]) / 2, sd = std::abs(e[0] - e[1]) / std::sqrt(2.0);
+        char want[160];
+        std::snprintf(want, sizeof want, "| %s | %s | 2/2 | %.3f ± %.3f |",
+                      std::string(method) == "dpslam" ? "DP-SLAM" : "MRPT RBPF", n, mean, sd);
+        EXPECT_NE(md.find(want), std::string::npos) << want << "\n" << md;
+      }
+  for (const char* ds : {"track", "office"}) {
+    EXPECT_NE(md.find(std::string("## Dataset ") + ds), std::string::npos);
+    EXPECT_TRUE(fs::exists(out / "plots" / ("error_vs_particles_" + std::string(ds) + ".png")));
+  }
+  // Resume: nothing to run, nothing changed.
+  const std::string csv = slurp(out / "results.csv");
+  ASSERT_EQ(dpslam("batch " + exp + " --jobs 2 --out " + out.string(), d, &err), 0) << err;
+  EXPECT_NE(err.find("16 runs (16 finished before, 0 to run)"), std::string::npos) << err;
+  EXPECT_EQ(slurp(out / "results.csv"), csv);
+  // Collect: a second machine's copy of the results merges without double counting.
+  const fs::path other = d / "other";
+  fs::create_directories(other);
+  fs::copy_file(out / "results.csv", other / "results.csv");
+  ASSERT_EQ(dpslam("batch --collect " + out.string() + " " + other.string(), d, &err), 0) << err;
+  EXPECT_EQ(results(out).size(), 16u);
+  fs::remove_all(d);
 }
 
 TEST(BatchRun, CollectMergesResultsFromSeveralMachines) {
