@@ -330,31 +330,34 @@ class RawlogParser {
 /// budget of 16 MB plus 16 times the file's decompressed size (a real object never needs much
 /// more memory than its bytes), at most the request's limit.
 Sandbox& rawlogSandbox() {
-  static Sandbox sandbox(
-      [](const std::string& request, const std::function<void(uint64_t)>& report) {
-        // request: "max_steps laser_max sonar_max max_memory_mb\npath"
-        LogReadOptions o;
-        std::istringstream in(request);
-        in >> o.max_steps >> o.laser_max_range_m >> o.sonar_max_range_m >> o.max_memory_mb;
-        std::string path;
-        in.get();
-        std::getline(in, path);
-        o.isolate_rawlog = false;
-        double bytes = 0;
-        try {
-          InputFile f(path);
-          std::vector<char> buf(1 << 16);
-          while (const std::size_t n = f.read(buf.data(), buf.size()))
-            bytes += static_cast<double>(n);
-        } catch (const UserError&) {
-          // A broken file: the parser below reports it, with the entry.
-        }
-        const double limit_mb = o.max_memory_mb > 0 ? o.max_memory_mb : 0.8 * machineMemoryMb();
-        limitAddressSpaceGrowth(std::min(limit_mb, 16.0 + 16.0 * bytes / 1048576.0));
-        RawlogParser p(path, o);
-        p.on_entry = report;
-        p.run();
-      });
+  static Sandbox sandbox([](const std::string& request,
+                            const std::function<void(uint64_t)>& report) {
+    // request: "max_steps laser_max sonar_max max_memory_mb\npath"
+    LogReadOptions o;
+    std::istringstream in(request);
+    in >> o.max_steps >> o.laser_max_range_m >> o.sonar_max_range_m >> o.max_memory_mb;
+    std::string path;
+    in.get();
+    std::getline(in, path);
+    o.isolate_rawlog = false;
+    double bytes = 0;
+    try {
+      InputFile f(path);
+      std::vector<char> buf(1 << 16);
+      while (const std::size_t n = f.read(buf.data(), buf.size())) bytes += static_cast<double>(n);
+    } catch (const UserError&) {
+      // A broken file: the parser below reports it, with the entry.
+    }
+    // The run's own memory limit caps the budget, but never below the 16 MB any small
+    // rawlog may need (more so under AddressSanitizer, whose allocator maps in large
+    // chunks): a limit lower than that is the run's to report, with its key, at step 0,
+    // not this reader's as a corrupt file.
+    const double limit_mb = o.max_memory_mb > 0 ? o.max_memory_mb : 0.8 * machineMemoryMb();
+    limitAddressSpaceGrowth(std::min(std::max(limit_mb, 16.0), 16.0 + 16.0 * bytes / 1048576.0));
+    RawlogParser p(path, o);
+    p.on_entry = report;
+    p.run();
+  });
   return sandbox;
 }
 
