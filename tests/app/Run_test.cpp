@@ -263,6 +263,23 @@ TEST(RunSlow, OfficeLaserFlatAndHierarchicalAgainstDeadReckoning) {
   for (const auto& d : {flat, hier}) fs::remove_all(d);
 }
 
+TEST(RunSlow, DefaultConfigOnTheTrackBeatsDeadReckoning) {
+  // The README's first command: config/default.ini (the whole track, 1052 steps, 16 sonars,
+  // penetration model, 60 particles). Measured (seed 1): ATE RMSE 0.152 m against dead
+  // reckoning's 0.292 m, final error 0.176 m against 0.584 m: about 2x smaller, not the
+  // "several times" the issue asks for (see the README).
+  const fs::path out = tempDir("default_track");
+  const Result r = run(kDefault + " --set output.progress=off --out " + out.string(), out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string gt = kSource + "/datasets/track/track.groundtruth.tum";
+  const double dr = ateRmse(kSource + "/datasets/track/track.odometry.tum", gt);
+  const double slam = ateRmse(out / "trajectory.tum", gt);
+  std::printf("track ATE RMSE: dead reckoning %.3f m, DP-SLAM (default.ini) %.3f m\n", dr, slam);
+  EXPECT_NEAR(dr, 0.292, 0.005);
+  EXPECT_LT(slam, 0.6 * dr);
+  fs::remove_all(out);
+}
+
 TEST(Run, HierarchicalSameSeedSameResultForAnyThreadCount) {
   // The high level runs on its own thread while the low level goes on: results must not
   // depend on timing or on the number of weighting threads.
