@@ -334,7 +334,8 @@ void writeCollected(const std::string& out, const std::vector<ResultRow>& rows) 
       ps.x_label = xparam;
       ps.y_label = ylabel;
       std::size_t k = 0;
-      for (auto& [label, s] : series) {
+      for (auto& [label, series_xy] : series) {
+        const auto& s = series_xy;  // a lambda cannot capture a structured binding in C++17
         // Sort by x so the line goes left to right.
         std::vector<std::size_t> order(s.x.size());
         for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
