@@ -21,6 +21,7 @@
 
 #include <sys/wait.h>
 #include <unistd.h>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -455,8 +456,25 @@ int batchCommand(const Args& args) {
     throw UserError(a.experiment + ": no run '" + a.run_one + "' (see dpslam batch --list)");
   }
 
-  // Every dataset's config must be valid as it stands, before anything runs.
-  for (const auto& d : e.datasets) loadCompareSetup(d.config, d.overrides);
+  // Every dataset's config must be valid as it stands, before anything runs, and every swept
+  // key must be one the method's config knows (a misspelled key is the experiment's error; a
+  // value that makes a run fail is that run's, recorded with it).
+  for (const auto& d : e.datasets) {
+    loadCompareSetup(d.config, d.overrides);
+    for (const auto& p : e.params)
+      for (const auto& [method, key] : p.key_for_method) {
+        if (std::find(e.methods.begin(), e.methods.end(), method) == e.methods.end()) continue;
+        std::vector<std::string> o = d.overrides;
+        o.push_back(key + "=" + p.values.front());
+        try {
+          loadCompareSetup(d.config, o);
+        } catch (const UserError& err) {
+          const std::string w = err.what();
+          if (w.find(": unknown key") != std::string::npos)
+            throw UserError(a.experiment + " [param." + p.name + "] " + method + ": " + w);
+        }
+      }
+  }
 
   std::vector<const BatchRun*> pending;
   std::size_t finished = 0;

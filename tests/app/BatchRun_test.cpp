@@ -186,6 +186,24 @@ TEST(BatchRun, TwoDatasetsTwoParticleCountsTwoSeedsRunResumeAndCollect) {
   fs::remove_all(d);
 }
 
+// A swept key the method's config does not know is the experiment's error, before any run.
+TEST(BatchRun, MisspelledSweptKeyIsRefusedBeforeAnyRun) {
+  const fs::path d = tempDir("badkey");
+  const std::string exp = (d / "exp.ini").string();
+  std::ofstream(exp) << "[batch]\nmethods = dpslam\n[dataset.track]\nconfig = " << kSource
+                     << "/config/compare-track.ini\n[param.particles]\nvalues = 2 4\n"
+                     << "dpslam = filter.particlez\n";
+  for (const char* mode : {" --list", ""}) {
+    std::string err;
+    EXPECT_EQ(dpslam("batch " + exp + mode + " --out " + (d / "out").string(), d, &err), 1);
+    EXPECT_NE(err.find("[param.particles] dpslam: "), std::string::npos) << err;
+    EXPECT_NE(err.find("[filter] particlez: unknown key"), std::string::npos) << err;
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+    EXPECT_FALSE(fs::exists(d / "out" / "runs"));
+  }
+  fs::remove_all(d);
+}
+
 TEST(BatchRun, CollectMergesResultsFromSeveralMachines) {
   const fs::path d = tempDir("collect");
   const std::string exp = (d / "exp.ini").string();
