@@ -84,7 +84,8 @@ Experiment loadExperiment(const std::string& path) {
     ds.name = d;
     std::string c = cfg.requireString(sec, "config");
     if (fs::path(c).is_relative()) c = (base / c).lexically_normal().string();
-    if (!fs::is_regular_file(c))
+    std::error_code ec;  // a name too long for the file system is "no such file", not a throw
+    if (!fs::is_regular_file(c, ec))
       throw UserError(cfg.where(sec, "config") + ": " + c + ": no such file");
     ds.config = c;
     for (const auto& a : words(cfg.getString(sec, "set", ""))) {

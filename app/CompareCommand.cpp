@@ -463,7 +463,7 @@ int compareCommand(const Args& args) {
     // Complete: put it in place (replacing an older comparison only now).
     const std::string old = work + ".old";
     std::error_code ec;
-    if (fs::exists(final_path)) {
+    if (fs::exists(final_path, ec)) {
       fs::rename(final_path, old, ec);
       if (ec) throw UserError(final_path.string() + ": cannot replace: " + ec.message());
     }

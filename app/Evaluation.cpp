@@ -20,7 +20,8 @@ std::string existingRelative(Config& cfg, const std::string& config_path, const 
   if (p.empty()) return p;
   if (fs::path(p).is_relative())
     p = (fs::path(config_path).parent_path() / p).lexically_normal().string();
-  if (!fs::is_regular_file(p))
+  std::error_code ec;  // e.g. a name too long for the file system: no such file, no throw
+  if (!fs::is_regular_file(p, ec))
     throw UserError(cfg.where("groundtruth", key) + ": " + p + ": no such file");
   return p;
 }

@@ -75,7 +75,7 @@ void writeFileAtomic(const std::string& path, const std::string& content) {
 void ensureDirectory(const std::string& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec || !fs::is_directory(dir))
+  if (ec || !fs::is_directory(dir, ec))
     throw UserError(dir + ": cannot create output folder: " + ec.message());
   if (::access(dir.c_str(), W_OK) != 0)
     throw UserError(dir + ": output folder is not writable: " + std::strerror(errno));

@@ -107,6 +107,11 @@ TEST(Batch, ExperimentErrorsNameTheKey) {
             std::string::npos);
   EXPECT_NE(err("[batch]\n[dataset.a]\nconfig = nowhere.ini\n").find("[dataset.a] config"),
             std::string::npos);
+  // A name longer than the file system allows (found by fuzz_experiment: std::filesystem threw
+  // past the one-line errors, and the process aborted).
+  EXPECT_NE(err("[batch]\n[dataset.a]\nconfig = /" + std::string(300, 'x') + "\n")
+                .find("[dataset.a] config: /xxx"),
+            std::string::npos);
   EXPECT_NE(err("[batch]\nseeds = x\n[dataset.a]\nconfig = " + kCompareCfg).find("[batch] seeds"),
             std::string::npos);
   EXPECT_NE(err("[batch]\n[dataset.a]\nconfig = " + kCompareCfg +
