@@ -72,6 +72,62 @@ void writeFileAtomic(const std::string& path, const std::string& content) {
   });
 }
 
+StreamingOutputFile::StreamingOutputFile(const std::string& path)
+    : path_(path), tmp_(tempNameFor(path)) {
+  f_ = std::fopen(tmp_.c_str(), "wb");
+  if (!f_) throw UserError(path_ + ": cannot write: " + std::strerror(errno));
+}
+
+StreamingOutputFile::~StreamingOutputFile() {
+  if (!f_) return;
+  std::fclose(f_);
+  std::error_code ec;
+  fs::remove(tmp_, ec);
+}
+
+void StreamingOutputFile::fail(int err) {
+  std::fclose(f_);
+  f_ = nullptr;
+  std::error_code ec;
+  fs::remove(tmp_, ec);
+  throw UserError(path_ + ": write failed: " + std::strerror(err ? err : EIO));
+}
+
+void StreamingOutputFile::write(const std::string& text) {
+  if (!f_) throw UserError(path_ + ": written after it was committed");
+  errno = 0;
+  if (!text.empty() && std::fwrite(text.data(), 1, text.size(), f_) != text.size()) fail(errno);
+}
+
+void StreamingOutputFile::commit() {
+  if (!f_) throw UserError(path_ + ": committed twice");
+  errno = 0;
+  if (std::fflush(f_) != 0 || ::fsync(::fileno(f_)) != 0) fail(errno);
+  std::FILE* f = f_;
+  f_ = nullptr;
+  if (std::fclose(f) != 0) {
+    const int err = errno;
+    std::error_code ec;
+    fs::remove(tmp_, ec);
+    throw UserError(path_ + ": write failed: " + std::strerror(err ? err : EIO));
+  }
+  std::error_code ec;
+  fs::rename(tmp_, path_, ec);
+  if (ec) {
+    std::error_code ignored;
+    fs::remove(tmp_, ignored);
+    throw UserError(path_ + ": cannot rename temporary file: " + ec.message());
+  }
+  syncParentDirectory(path_);
+}
+
+bool isTemporaryNameOf(const std::string& name, const std::string& final_name) {
+  const std::string prefix = "." + final_name + ".tmp";
+  return name.size() > prefix.size() && name.compare(0, prefix.size(), prefix) == 0 &&
+         std::all_of(name.begin() + static_cast<std::ptrdiff_t>(prefix.size()), name.end(),
+                     [](char c) { return c >= '0' && c <= '9'; });
+}
+
 void ensureDirectory(const std::string& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);

@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <functional>
 #include <string>
 #include <vector>
@@ -21,6 +22,34 @@ void writeFileAtomic(const std::string& path, const std::string& content);
 /// Calls `write(tmp_path)` to produce the file under a temporary name, checks that it exists,
 /// then renames it to `path`. Removes the temporary on failure and rethrows.
 void writeViaTemp(const std::string& path, const std::function<void(const std::string&)>& write);
+
+/// An output written progressively (one line per step of a long run) under a temporary name in
+/// the same folder, and renamed to its final name by commit(). Until then the final name does
+/// not exist; destroyed uncommitted (an exception, a failed run), it removes the temporary.
+/// Memory use does not grow with what is written. Throws UserError naming the final path.
+class StreamingOutputFile {
+ public:
+  explicit StreamingOutputFile(const std::string& path);
+  ~StreamingOutputFile();
+  StreamingOutputFile(const StreamingOutputFile&) = delete;
+  StreamingOutputFile& operator=(const StreamingOutputFile&) = delete;
+
+  void write(const std::string& text);
+  /// Flushes, syncs and renames the file into place. Nothing can be written afterwards.
+  void commit();
+  /// The temporary's path (for removal on a hard stop, see StopSignals::removeOnAbort).
+  const std::string& tempPath() const { return tmp_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  [[noreturn]] void fail(int err);
+  std::string path_, tmp_;
+  std::FILE* f_ = nullptr;
+};
+
+/// True if `name` is the temporary name (see writeViaTemp) of a file named `final_name`,
+/// whichever process wrote it.
+bool isTemporaryNameOf(const std::string& name, const std::string& final_name);
 
 /// Creates a folder (and parents). Throws UserError if impossible or not writable.
 void ensureDirectory(const std::string& dir);

@@ -111,7 +111,8 @@ class OwnedBoundedModel final : public dpmap::SensorModel<Cell> {
 
 template <class Cell>
 RunOutput runMode(const RunSettings& s, const Log& log, const dpmap::MotionModel& motion,
-                  const SensorFactory<Cell>& make_sensor, MapBounds& bounds, Progress& progress) {
+                  const SensorFactory<Cell>& make_sensor, MapBounds& bounds, Progress& progress,
+                  StreamingOutputFile& stats) {
   const double no_return_trace_m =
       s.sensor_model == "penetration" ? s.sensor_opts.penetration.no_return_trace_m : 0.0;
   double rss_mb = residentMegabytes();
@@ -131,6 +132,7 @@ RunOutput runMode(const RunSettings& s, const Log& log, const dpmap::MotionModel
     rss_mb = residentMegabytes();
     progress.update(done);
   };
+  hooks.write_stats = [&](const std::string& text) { stats.write(text); };
   const SensorFactory<Cell> bounded = [&](const models::RangeScanData& scan, bool high) {
     return std::unique_ptr<dpmap::SensorModel<Cell>>(
         std::make_unique<OwnedBoundedModel<Cell>>(make_sensor(scan, high), bounds));
@@ -144,10 +146,12 @@ RunOutput runMode(const RunSettings& s, const Log& log, const dpmap::MotionModel
 /// Writes the outputs of the steps done into `out_dir` (each through a temporary file, small
 /// per-step outputs first, then the maps) and fills the summary.
 void writeOutputs(const RunSettings& s, const Log& log, const RunOutput& r, int signal,
-                  const MapBounds& bounds, const std::string& out_dir, Json& summary) {
+                  const MapBounds& bounds, StreamingOutputFile& stats, const std::string& out_dir,
+                  Json& summary) {
   const auto out = [&](const char* name) { return (fs::path(out_dir) / name).string(); };
   const std::size_t done = r.steps_done;
-  writeFileAtomic(out("stats.csv"), r.stats_csv);
+  stats.commit();
+  StopSignals::removeOnAbort("");
   writeTum(out("trajectory_filtered.tum"), r.filtered);
   if (done > 0) {
     writeTum(out("trajectory.tum"), r.smoothed);
@@ -254,6 +258,9 @@ int runCommand(const Args& args) {
   Progress progress(log.steps.size(), s.progress);
   RunOutput r;
   try {
+    // stats.csv grows by a row per step: streamed to its temporary, renamed with the others.
+    StreamingOutputFile stats((fs::path(s.out_dir) / "stats.csv").string());
+    StopSignals::removeOnAbort(stats.tempPath());
     if (s.sensor_model == "thesis-binary") {
       r = runMode<dpmap::BinaryCell>(
           s, log, *setup.motion,
@@ -262,7 +269,7 @@ int runCommand(const Args& args) {
             return std::make_unique<models::ThesisBinarySonarModel>(
                 high ? s.high_sensor_opts.thesis : s.sensor_opts.thesis, scan);
           },
-          bounds, progress);
+          bounds, progress, stats);
     } else {
       r = runMode<dpmap::PenetrationCell>(
           s, log, *setup.motion,
@@ -271,12 +278,13 @@ int runCommand(const Args& args) {
             return std::make_unique<models::PenetrationModel>(
                 high ? s.high_sensor_opts.penetration : s.sensor_opts.penetration, scan);
           },
-          bounds, progress);
+          bounds, progress, stats);
     }
     const int signal = r.stop_reason == "signal" ? StopSignals::received() : 0;
-    writeOutputs(s, log, r, signal, bounds, s.out_dir, summary);
+    writeOutputs(s, log, r, signal, bounds, stats, s.out_dir, summary);
     writeFileAtomic((fs::path(s.out_dir) / "summary.json").string(), summary.dump());
   } catch (const std::exception& e) {
+    StopSignals::removeOnAbort("");
     // An output could not be written (disk full, folder gone): summary.json must not claim
     // success. It said "running" since beginRunOutputs; say why it failed if the disk lets us.
     summary.set("completed", false);

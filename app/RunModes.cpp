@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <ctime>
 #include <future>
-#include <sstream>
+#include <string>
 
 namespace dpslam {
 
@@ -44,15 +44,14 @@ const char* kStatsHeader =
     "step,timestamp_s,predict_s,weight_s,resample_s,write_s,prune_s,step_s,ess,resampled,"
     "tree_nodes,map_entries,rss_mb,level\n";
 
-void statsRow(std::ostringstream& out, std::size_t step, double t_s, const dpmap::StepStats& st,
-              const char* level) {
+std::string statsRow(std::size_t step, double t_s, const dpmap::StepStats& st, const char* level) {
   const double step_s = st.predict_s + st.weight_s + st.resample_s + st.write_s + st.prune_s;
   char line[360];
   std::snprintf(line, sizeof line,
                 "%zu,%.9f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%zu,%zu,%.1f,%s\n", step, t_s,
                 st.predict_s, st.weight_s, st.resample_s, st.write_s, st.prune_s, step_s, st.ess,
                 st.resampled ? 1 : 0, st.tree_nodes, st.map_entries, residentMegabytes(), level);
-  out << line;
+  return line;
 }
 
 /// The odometry increment of step t in the robot frame (zero for the first step).
@@ -88,8 +87,7 @@ RunOutput runFlat(const RunSettings& s, const Log& log, const dpmap::MotionModel
   RunOutput out;
   dpmap::Rng rng(s.seed);
   dpmap::ParticleFilter<Cell> pf(s.filter, runStartPose(s, log));
-  std::ostringstream stats;
-  stats << kStatsHeader;
+  hooks.write_stats(kStatsHeader);
   out.filtered.reserve(log.steps.size());
   for (std::size_t t = 0; t < log.steps.size(); ++t) {
     const LogStep& step = log.steps[t];
@@ -102,7 +100,7 @@ RunOutput runFlat(const RunSettings& s, const Log& log, const dpmap::MotionModel
     const dpmap::StepStats st =
         guardedStep(log, t, [&] { return pf.processStep(u, motion, *sensor, rng); });
     out.filtered.push_back({step.timestamp_s, pf.particles()[pf.bestParticle()].pose});
-    statsRow(stats, t, step.timestamp_s, st, "flat");
+    hooks.write_stats(statsRow(t, step.timestamp_s, st, "flat"));
     out.counters.resampled += st.resampled ? 1 : 0;
     out.steps_done = t + 1;
     hooks.on_step(t + 1);
@@ -118,7 +116,6 @@ RunOutput runFlat(const RunSettings& s, const Log& log, const dpmap::MotionModel
   if (out.steps_done > 0)
     out.grid = exportMap(pf.map(), pf.particles()[best].node, s.sensor_opts.resolution_m,
                          s.export_resolution_m);
-  out.stats_csv = stats.str();
   out.summary.set("final_tree_nodes", pf.map().tree().size());
   out.summary.set("final_map_entries", pf.map().entryCount());
   return out;
@@ -149,8 +146,8 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
   };
   std::vector<SegmentData> segs(segments);
   std::vector<dpmap::Pose2> high_best_end(segments);  // best high-level pose after segment k
-  std::ostringstream low_stats, high_stats;
-  low_stats << kStatsHeader;
+  std::string high_stats;  // one row per segment, written after the low level's
+  hooks.write_stats(kStatsHeader);
 
   // The high level of segment k runs on its own thread while the low level does segment k+1.
   std::future<void> high_job;
@@ -175,7 +172,7 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
     const auto& hp = high.filter().particles();
     high_best_end[k] = hp[high.filter().bestParticle()].pose;
     high_resampled += st.resampled ? 1 : 0;
-    statsRow(high_stats, last, log.steps[last].timestamp_s, st, "high");
+    high_stats += statsRow(last, log.steps[last].timestamp_s, st, "high");
   };
 
   std::size_t done_segments = 0;
@@ -202,7 +199,7 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
       const dpmap::StepStats st =
           guardedStep(log, t, [&] { return low.processStep(u, motion, *sensor, low_rng); });
       d.low_best.push_back(low.particles()[low.bestParticle()].pose);
-      statsRow(low_stats, t, step.timestamp_s, st, "low");
+      hooks.write_stats(statsRow(t, step.timestamp_s, st, "low"));
       out.counters.resampled += st.resampled ? 1 : 0;
       out.steps_done = t + 1;
       hooks.on_step(t + 1);
@@ -245,7 +242,7 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
   if (out.steps_done > 0)
     out.grid = exportMap(hpf.map(), hpf.particles()[best].node, s.high_sensor_opts.resolution_m,
                          s.export_resolution_m);
-  out.stats_csv = low_stats.str() + high_stats.str();
+  hooks.write_stats(high_stats);
   out.summary.set("final_tree_nodes", hpf.map().tree().size());
   out.summary.set("final_map_entries", hpf.map().entryCount());
   out.summary.set("segments", done_segments);

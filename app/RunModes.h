@@ -22,7 +22,6 @@ struct RunOutput {
   std::vector<StampedPose> smoothed;  ///< final best path through the ancestry, one per step
   std::vector<StampedPose> filtered;  ///< best estimate at each step
   GridExport grid;                    ///< the final best particle's map
-  std::string stats_csv;
   RunCounters counters;
   double wall_s = 0, cpu_s = 0;
   Json summary = Json::object();  ///< mode-specific summary fields
@@ -43,6 +42,9 @@ struct RunHooks {
       before_step;
   /// After every processed step, with the number of steps done.
   std::function<void(std::size_t)> on_step;
+  /// Receives stats.csv as it is produced: the header, then rows (the hierarchical mode's
+  /// high-level rows after all the low-level ones), so it never accumulates in memory.
+  std::function<void(const std::string&)> write_stats;
 };
 
 /// Both throw UserError naming the log and the step if a step fails.

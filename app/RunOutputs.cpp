@@ -33,6 +33,16 @@ void beginRunOutputs(const std::string& dir, const Json& summary,
     if (ec)
       throw UserError(p.string() + ": cannot remove the previous run's output: " + ec.message());
   }
+  // Temporaries of a run that was killed (SIGKILL, power loss) before it could remove them.
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    for (const std::string& f : runOutputFiles())
+      if (isTemporaryNameOf(name, f)) {
+        std::error_code ignored;
+        fs::remove(it->path(), ignored);
+      }
+  }
 }
 
 }  // namespace dpslam

@@ -2,6 +2,9 @@
 
 #include <csignal>
 #include <cstdio>
+#include <cstring>
+
+#include <unistd.h>
 
 namespace dpslam {
 namespace {
@@ -10,10 +13,14 @@ volatile std::sig_atomic_t g_received = 0;
 constexpr int kStopSignals[] = {SIGINT, SIGTERM, SIGHUP};
 struct sigaction g_previous[3];
 struct sigaction g_previous_pipe;
+char g_abort_path[4096];  // removed by the second signal if g_abort_set
+volatile std::sig_atomic_t g_abort_set = 0;
 
 extern "C" void onStopSignal(int sig) {
   if (g_received != 0) {
-    // Second signal: give up at once, as the default action would.
+    // Second signal: give up at once, as the default action would (unlink is
+    // async-signal-safe).
+    if (g_abort_set) ::unlink(g_abort_path);
     std::signal(sig, SIG_DFL);
     std::raise(sig);
     return;
@@ -37,8 +44,16 @@ StopSignals::StopSignals() {
 }
 
 StopSignals::~StopSignals() {
+  g_abort_set = 0;
   for (int i = 0; i < 3; ++i) sigaction(kStopSignals[i], &g_previous[i], nullptr);
   sigaction(SIGPIPE, &g_previous_pipe, nullptr);
+}
+
+void StopSignals::removeOnAbort(const std::string& path) {
+  g_abort_set = 0;
+  if (path.empty() || path.size() >= sizeof g_abort_path) return;
+  std::memcpy(g_abort_path, path.c_str(), path.size() + 1);
+  g_abort_set = 1;
 }
 
 int StopSignals::received() {

@@ -8,6 +8,8 @@
 /// under a final name half-written, because every output is written to a temporary name
 /// first). SIGPIPE is ignored meanwhile, so a closed pipe on stderr cannot kill a run.
 
+#include <string>
+
 namespace dpslam {
 
 class StopSignals {
@@ -22,6 +24,9 @@ class StopSignals {
   static bool stopRequested() { return received() != 0; }
   /// "SIGINT", "SIGTERM", "SIGHUP" or "signal N".
   static const char* name(int sig);
+  /// A file the second signal removes before ending the process (a temporary being streamed,
+  /// which nothing else would clean up); an empty path clears it. One at a time.
+  static void removeOnAbort(const std::string& path);
   /// The conventional exit code of a process stopped by `sig`: 128 + sig.
   static int exitCode(int sig) { return 128 + sig; }
 };

@@ -126,6 +126,42 @@ TEST_F(FileUtilTest, PeekDoesNotConsume) {
   EXPECT_EQ(f.read(buf, 8), 0u);
 }
 
+TEST_F(FileUtilTest, StreamingFileAppearsOnlyWhenCommitted) {
+  std::string tmp;
+  {
+    dpslam::StreamingOutputFile f(path("stats.csv"));
+    tmp = f.tempPath();
+    f.write("a,b\n");
+    f.write("");
+    f.write("1,2\n");
+    EXPECT_FALSE(fs::exists(path("stats.csv")));
+    EXPECT_TRUE(fs::exists(tmp));
+    EXPECT_TRUE(dpslam::isTemporaryNameOf(fs::path(tmp).filename().string(), "stats.csv"));
+    f.commit();
+    EXPECT_THROW(f.write("late\n"), UserError);
+    EXPECT_THROW(f.commit(), UserError);
+  }
+  EXPECT_EQ(dpslam::readFileMaybeGz(path("stats.csv")), "a,b\n1,2\n");
+  EXPECT_FALSE(fs::exists(tmp));
+  {  // destroyed uncommitted (a failed run): nothing is left, the old file is untouched
+    dpslam::StreamingOutputFile f(path("stats.csv"));
+    tmp = f.tempPath();
+    f.write("half");
+  }
+  EXPECT_FALSE(fs::exists(tmp));
+  EXPECT_EQ(dpslam::readFileMaybeGz(path("stats.csv")), "a,b\n1,2\n");
+  EXPECT_THROW(dpslam::StreamingOutputFile(path("no/such/folder/x.csv")), UserError);
+}
+
+TEST_F(FileUtilTest, TemporaryNamesAreRecognisedExactly) {
+  using dpslam::isTemporaryNameOf;
+  EXPECT_TRUE(isTemporaryNameOf(".map.png.tmp123", "map.png"));
+  EXPECT_FALSE(isTemporaryNameOf(".map.png.tmp", "map.png"));
+  EXPECT_FALSE(isTemporaryNameOf(".map.png.tmp12x", "map.png"));
+  EXPECT_FALSE(isTemporaryNameOf("map.png.tmp12", "map.png"));
+  EXPECT_FALSE(isTemporaryNameOf(".map.pgm.tmp12", "map.png"));
+}
+
 TEST_F(FileUtilTest, AtomicWriteLeavesNoTemporary) {
   dpslam::writeFileAtomic(path("out.txt"), "content");
   EXPECT_EQ(dpslam::readFileMaybeGz(path("out.txt")), "content");

@@ -256,6 +256,11 @@ TEST(RunFaults, RerunIntoAFolderNeverMixesTwoRuns) {
                                          out.string()};
   ASSERT_EQ(runToEnd(base, dir).exit.code, 0);
   ASSERT_TRUE(fs::exists(out / "map.png"));
+  // What a killed run (SIGKILL: no handler runs) leaves: temporaries, cleared by the next run;
+  // files that are not outputs stay.
+  std::ofstream(out / ".stats.csv.tmp99999") << "step,half a row";
+  std::ofstream(out / ".map.png.tmp4242") << "x";
+  std::ofstream(out / "notes.txt") << "mine";
   std::vector<std::string> again = base;
   again.insert(again.end(), {"--set", "limits.max_memory_mb=1"});
   const Result r = runToEnd(again, dir);
@@ -267,6 +272,7 @@ TEST(RunFaults, RerunIntoAFolderNeverMixesTwoRuns) {
   EXPECT_NE(summary.find("\"steps_completed\": 0"), std::string::npos) << summary;
   EXPECT_FALSE(fs::exists(out / "map.png"));
   EXPECT_FALSE(fs::exists(out / "trajectory.tum"));
+  EXPECT_TRUE(fs::exists(out / "notes.txt"));
   expectNoPartialFiles(out);
   fs::remove_all(dir);
 }
