@@ -5,6 +5,7 @@
 // the same metrics against the same ground truth and writes report.md and report.html.
 
 #include "app/ChildProcess.h"
+#include "app/CommandArgs.h"
 #include "app/Commands.h"
 #include "app/CompareSetup.h"
 #include "app/Config.h"
@@ -80,39 +81,6 @@ options:
   --help                   this text
 )";
 
-struct CompareArgs {
-  std::string config;
-  std::vector<std::string> overrides;
-  std::string out;
-};
-
-CompareArgs parseArgs(const Args& args) {
-  CompareArgs r;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "--help" || a == "-h") {
-      std::fputs(kCompareHelp, stdout);
-      std::exit(0);
-    } else if (a == "--set") {
-      if (i + 1 >= args.size()) throw UserError("--set needs SECTION.key=value");
-      r.overrides.push_back(args[++i]);
-    } else if (a.rfind("--set=", 0) == 0) {
-      r.overrides.push_back(a.substr(6));
-    } else if (a == "--out") {
-      if (i + 1 >= args.size()) throw UserError("--out needs a folder");
-      r.out = args[++i];
-    } else if (a.rfind("--", 0) == 0) {
-      throw UserError("unknown option '" + a + "' (see dpslam compare --help)");
-    } else if (r.config.empty()) {
-      r.config = a;
-    } else {
-      throw UserError("unexpected argument '" + a + "' (one CONFIG.ini expected)");
-    }
-  }
-  if (r.config.empty()) throw UserError("missing CONFIG.ini (see dpslam compare --help)");
-  return r;
-}
-
 std::string num(double v, const char* f = "%.3f") {
   if (!std::isfinite(v)) return "n/a";
   char b[64];
@@ -152,7 +120,7 @@ void removeTree(const std::string& p) {
 }  // namespace
 
 int compareCommand(const Args& args) {
-  const CompareArgs a = parseArgs(args);
+  const ConfigCommandArgs a = parseConfigCommandArgs(args, "compare", kCompareHelp);
   // Validate everything before any run: both halves, MRPT's sections, the ground truth.
   const CompareSetup probe = loadCompareSetup(a.config, a.overrides);
   const std::string final_dir = a.out.empty() ? probe.out_dir : a.out;

@@ -4,6 +4,7 @@
 // `dpslam run`, writing the same kinds of output (TUM trajectories with the input's timestamps,
 // map, stats.csv, summary.json). `dpslam compare` runs it in a child process.
 
+#include "app/CommandArgs.h"
 #include "app/Commands.h"
 #include "app/Config.h"
 #include "app/FileUtil.h"
@@ -76,39 +77,6 @@ options:
   --help                   this text
 )";
 
-struct RbpfArgs {
-  std::string config;
-  std::vector<std::string> overrides;
-  std::string out;
-};
-
-RbpfArgs parseArgs(const Args& args) {
-  RbpfArgs r;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "--help" || a == "-h") {
-      std::fputs(kRbpfHelp, stdout);
-      std::exit(0);
-    } else if (a == "--set") {
-      if (i + 1 >= args.size()) throw UserError("--set needs SECTION.key=value");
-      r.overrides.push_back(args[++i]);
-    } else if (a.rfind("--set=", 0) == 0) {
-      r.overrides.push_back(a.substr(6));
-    } else if (a == "--out") {
-      if (i + 1 >= args.size()) throw UserError("--out needs a folder");
-      r.out = args[++i];
-    } else if (a.rfind("--", 0) == 0) {
-      throw UserError("unknown option '" + a + "' (see dpslam rbpf --help)");
-    } else if (r.config.empty()) {
-      r.config = a;
-    } else {
-      throw UserError("unexpected argument '" + a + "' (one CONFIG.ini expected)");
-    }
-  }
-  if (r.config.empty()) throw UserError("missing CONFIG.ini (see dpslam rbpf --help)");
-  return r;
-}
-
 dpmap::Pose2 toPose2(const mrpt::math::TPose3D& p) {
   return {p.x, p.y, p.yaw};
 }
@@ -130,7 +98,7 @@ const char* pfAlgorithmName(mrpt::bayes::CParticleFilter::TParticleFilterAlgorit
 }  // namespace
 
 int rbpfCommand(const Args& args) {
-  const RbpfArgs a = parseArgs(args);
+  const ConfigCommandArgs a = parseConfigCommandArgs(args, "rbpf", kRbpfHelp);
   Config cfg = Config::fromFile(a.config);
   for (const auto& o : a.overrides) cfg.applyOverride(o);
   RbpfSettings s = loadRbpfSettings(cfg, a.config);

@@ -4,6 +4,7 @@
 // The loop below is the whole job: for every step, turn the odometry into an increment, bind
 // the step's scan to the sensor model and hand both to ParticleFilter::processStep.
 
+#include "app/CommandArgs.h"
 #include "app/Commands.h"
 #include "app/Config.h"
 #include "app/FileUtil.h"
@@ -56,39 +57,6 @@ options:
 Config sections: [input] [filter] [motion] [sensor] [output]; see config/default.ini, which
 documents every key. Relative paths in [input] are relative to the config file's folder.
 )";
-
-struct RunArgs {
-  std::string config;
-  std::vector<std::string> overrides;
-  std::string out;
-};
-
-RunArgs parseArgs(const Args& args) {
-  RunArgs r;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "--help" || a == "-h") {
-      std::fputs(kRunHelp, stdout);
-      std::exit(0);
-    } else if (a == "--set") {
-      if (i + 1 >= args.size()) throw UserError("--set needs SECTION.key=value");
-      r.overrides.push_back(args[++i]);
-    } else if (a.rfind("--set=", 0) == 0) {
-      r.overrides.push_back(a.substr(6));
-    } else if (a == "--out") {
-      if (i + 1 >= args.size()) throw UserError("--out needs a folder");
-      r.out = args[++i];
-    } else if (a.rfind("--", 0) == 0) {
-      throw UserError("unknown option '" + a + "' (see dpslam run --help)");
-    } else if (r.config.empty()) {
-      r.config = a;
-    } else {
-      throw UserError("unexpected argument '" + a + "' (one CONFIG.ini expected)");
-    }
-  }
-  if (r.config.empty()) throw UserError("missing CONFIG.ini (see dpslam run --help)");
-  return r;
-}
 
 /// A sensor model kept inside the map bounds (app/RunLimits.h), owning the model it wraps.
 template <class Cell>
@@ -229,7 +197,7 @@ void writeOutputs(const RunSettings& s, const Log& log, const RunOutput& r, int 
 }  // namespace
 
 int runCommand(const Args& args) {
-  const RunArgs a = parseArgs(args);
+  const ConfigCommandArgs a = parseConfigCommandArgs(args, "run", kRunHelp);
   Config cfg = Config::fromFile(a.config);
   for (const auto& o : a.overrides) cfg.applyOverride(o);
   RunSetup setup = validateRunConfig(cfg, a.config);

@@ -58,6 +58,24 @@ class DPMap final : private PruneListener {
     return node == kNoNode ? nullptr : readIndexed(pre_[node], *s);
   }
 
+  /// What read() looks up about a node before it touches a cell, for a reader of many cells of
+  /// one node (NodeMapView): valid while the ancestry index it was taken from is.
+  struct ReadKey {
+    NodeId node = kNoNode;
+    uint32_t pre = 0;
+    uint32_t epoch = 0;  ///< index epoch of `pre`; 0 = not indexed, read() decides per cell
+  };
+  ReadKey readKey(NodeId node) const {
+    if (indexFresh() && node != kNoNode && isIndexed(node)) return {node, pre_[node], epoch_};
+    return {node, 0, 0};
+  }
+  /// read(key.node, c).
+  const Cell* read(const ReadKey& key, CellIndex c) const {
+    if (key.epoch == 0 || key.epoch != epoch_ || !indexFresh()) return read(key.node, c);
+    const Slot* s = grid_.find(c);
+    return (s && !s->empty()) ? readIndexed(key.pre, *s) : nullptr;
+  }
+
   /// The same answer by walking the ancestry (O(depth * entries)); the reference for tests.
   const Cell* readByWalk(NodeId node, CellIndex c) const {
     const Slot* s = grid_.find(c);
@@ -196,14 +214,17 @@ class DPMap final : private PruneListener {
 
   const Cell* readIndexed(uint32_t p, const Slot& s) const {
     const Entry* e = s.entries.data();
-    // The last sorted entry at or before p in pre-order...
-    uint32_t lo = 0, hi = s.sorted;
-    while (lo < hi) {
-      const uint32_t mid = (lo + hi) / 2;
-      if (pre_[e[mid].node] <= p)
-        lo = mid + 1;
-      else
-        hi = mid;
+    // The last sorted entry at or before p in pre-order (lo = how many are at or before p;
+    // a branch-free binary search: the comparisons are unpredictable, conditional moves are not).
+    uint32_t lo = 0;
+    if (s.sorted > 0) {
+      const Entry* base = e;
+      for (uint32_t n = s.sorted; n > 1;) {
+        const uint32_t half = n / 2;
+        base = pre_[base[half].node] <= p ? base + half : base;
+        n -= half;
+      }
+      lo = static_cast<uint32_t>(base - e) + (pre_[base->node] <= p ? 1u : 0u);
     }
     // ...is the nearest ancestor if its interval holds p; otherwise the nearest ancestor is
     // among the entries enclosing it (laminar intervals), found by climbing their links.
@@ -442,12 +463,12 @@ class DPMap final : private PruneListener {
 template <class Cell>
 class NodeMapView final : public MapView<Cell> {
  public:
-  NodeMapView(const DPMap<Cell>& map, NodeId node) : map_(map), node_(node) {}
-  const Cell* read(CellIndex c) const override { return map_.read(node_, c); }
+  NodeMapView(const DPMap<Cell>& map, NodeId node) : map_(map), key_(map.readKey(node)) {}
+  const Cell* read(CellIndex c) const override { return map_.read(key_, c); }
 
  private:
   const DPMap<Cell>& map_;
-  NodeId node_;
+  typename DPMap<Cell>::ReadKey key_;
 };
 
 /// MapUpdate of one new node, for sensor models.

@@ -190,9 +190,9 @@ void BM_ReadDpMap(benchmark::State& state) {
   for (auto _ : state) {
     int occupied = 0;
     for (std::size_t i = 0; i < f.pattern.size(); ++i) {
-      const NodeId n = f.pf->particles()[i].node;
+      const NodeMapView<BinaryCell> view(map, f.pf->particles()[i].node);  // as sensor models
       for (const CellIndex c : f.pattern[i]) {
-        const BinaryCell* v = map.read(n, c);
+        const BinaryCell* v = view.read(c);
         occupied += v && v->occupied();
       }
       reads += f.pattern[i].size();

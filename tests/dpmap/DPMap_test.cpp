@@ -112,6 +112,8 @@ void runOracle(const Scenario& s) {
             ASSERT_NE(got, nullptr) << "gen " << g << " particle " << i;
             ASSERT_TRUE(*got == it->second) << "gen " << g << " particle " << i;
           }
+          // What sensor models read through: the node's read key, taken once per particle.
+          ASSERT_EQ(NodeMapView<Cell>(m, leaves[i]).read(c), got) << "gen " << g;
           const Cell* walk = m.readByWalk(leaves[i], c);
           ASSERT_EQ(walk == nullptr, got == nullptr);
           if (walk) {
