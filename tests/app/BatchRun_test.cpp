@@ -4,6 +4,7 @@
 #include "app/Batch.h"
 #include "app/FileUtil.h"
 #include "app/Json.h"
+#include "tests/app/TestFiles.h"
 
 #include <gtest/gtest.h>
 
@@ -22,19 +23,10 @@ namespace {
 const std::string kSource = DPSLAM_SOURCE_DIR;
 
 fs::path tempDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() /
-                     ("dpslam_batchrun_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return dpslam::test::scratchDir("dpslam_batchrun_test_", name);
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using dpslam::test::slurp;
 
 int dpslam(const std::string& args, const fs::path& dir, std::string* err = nullptr) {
   const std::string cmd =

@@ -4,6 +4,7 @@
 #include "app/Batch.h"
 #include "app/Config.h"
 #include "app/FileUtil.h"
+#include "tests/app/TestFiles.h"
 
 #include <gtest/gtest.h>
 
@@ -21,11 +22,7 @@ namespace {
 const std::string kSource = DPSLAM_SOURCE_DIR;
 
 fs::path tempDir(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("dpslam_batch_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return dpslam::test::scratchDir("dpslam_batch_test_", name);
 }
 
 std::string writeExperiment(const fs::path& dir, const std::string& text) {

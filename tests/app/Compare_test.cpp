@@ -6,6 +6,7 @@
 #include "app/EvalMetrics.h"
 #include "app/Json.h"
 #include "app/TrajectoryIO.h"
+#include "tests/app/TestFiles.h"
 
 #include <mrpt/io/CFileGZInputStream.h>
 #include <mrpt/maps/COccupancyGridMap2D.h>
@@ -34,11 +35,7 @@ const std::string kShort =
     " --set output.progress=off --set rbpf.progress=off";
 
 fs::path tempDir(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("dpslam_cmp_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return dpslam::test::scratchDir("dpslam_cmp_test_", name);
 }
 
 struct Result {
@@ -46,12 +43,7 @@ struct Result {
   std::string out, err;
 };
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using dpslam::test::slurp;
 
 Result dpslam(const std::string& args, const fs::path& dir) {
   const std::string cmd = std::string(DPSLAM_BINARY) + " " + args + " > " +

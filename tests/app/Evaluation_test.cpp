@@ -3,6 +3,7 @@
 #include "app/Evaluation.h"
 #include "app/Config.h"
 #include "app/TrajectoryIO.h"
+#include "tests/app/TestFiles.h"
 
 #include <gtest/gtest.h>
 
@@ -17,11 +18,7 @@ namespace dpslam {
 namespace {
 
 fs::path tempDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() /
-                     ("dpslam_evaluation_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return dpslam::test::scratchDir("dpslam_evaluation_test_", name);
 }
 
 std::vector<StampedPose> line(double dx, double dtheta) {

@@ -4,6 +4,7 @@
 // a final name that is partial; what was completed is kept and marked "completed": false.
 
 #include "app/TrajectoryIO.h"
+#include "tests/app/TestFiles.h"
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -31,19 +32,10 @@ const std::string kSource = DPSLAM_SOURCE_DIR;
 const std::string kDefault = kSource + "/config/default.ini";
 
 fs::path tempDir(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("dpslam_faults_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return dpslam::test::scratchDir("dpslam_faults_", name);
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using dpslam::test::slurp;
 
 struct SpawnOptions {
   long file_size_limit = -1;  ///< RLIMIT_FSIZE in bytes (-1: unchanged); SIGXFSZ is ignored

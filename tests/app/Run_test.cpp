@@ -6,6 +6,7 @@
 #include "app/LogReader.h"
 #include "app/LoopClosure.h"
 #include "app/TrajectoryIO.h"
+#include "tests/app/TestFiles.h"
 
 #include <mrpt/io/CFileGZInputStream.h>
 #include <mrpt/maps/COccupancyGridMap2D.h>
@@ -30,11 +31,7 @@ namespace {
 const std::string kSource = DPSLAM_SOURCE_DIR;
 
 fs::path tempDir(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("dpslam_run_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return dpslam::test::scratchDir("dpslam_run_test_", name);
 }
 
 struct Result {
@@ -55,12 +52,7 @@ Result run(const std::string& args, const fs::path& dir) {
   return r;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using dpslam::test::slurp;
 
 const std::string kDefault = kSource + "/config/default.ini";
 

@@ -8,6 +8,7 @@
 #include <mrpt/obs/CSensoryFrame.h>
 
 #include "dpmap/Types.h"
+#include "tests/app/TestFiles.h"
 
 #include <gtest/gtest.h>
 
@@ -26,11 +27,7 @@ namespace fs = std::filesystem;
 namespace {
 
 fs::path tempDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() /
-                     ("dpslam_simulate_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return dpslam::test::scratchDir("dpslam_simulate_test_", name);
 }
 
 // A short drive up the right corridor of the thesis's track.
@@ -86,12 +83,7 @@ std::vector<std::vector<double>> readTum(const fs::path& p) {
   return rows;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using dpslam::test::slurp;
 
 size_t filesIn(const fs::path& d) {
   if (!fs::exists(d)) return 0;

@@ -2,6 +2,7 @@
 
 #include "app/Config.h"
 #include "app/FileUtil.h"
+#include "tests/app/TestFiles.h"
 
 #include <gtest/gtest.h>
 
@@ -17,11 +18,7 @@ namespace fs = std::filesystem;
 namespace {
 
 fs::path tempDir(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("dpslam_world_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return dpslam::test::scratchDir("dpslam_world_test_", name);
 }
 
 dpslam::models::OccupancyWorld sample() {
