@@ -210,8 +210,10 @@ int runCommand(const Args& args) {
   ro.sonar_max_range_m = s.sonar_max_range_m;
   ro.max_memory_mb = s.limits.max_memory_mb;
   Log log = readLog(s.log_path, s.format, ro);
-  resolveSensor(s, log);  // "auto" -> sonar or laser; checks the log has that data
-  checkOdometryJumps(log, s.limits);
+  resolveSensor(s, log);              // "auto" -> sonar or laser; checks the log has that data
+  checkOdometryJumps(log, s.limits);  // on the wheel odometry, before any scan matching
+  const ScanMatchStats matched =
+      s.scan_matching ? scanMatchOdometry(log, s.scan_match) : ScanMatchStats{};
 
   // From here on a stop signal ends the run between two steps, keeping what was completed.
   const StopSignals signals;
@@ -219,6 +221,14 @@ int runCommand(const Args& args) {
   summary.set("completed", false);
   summary.set("status", "running");
   summary.set("config", a.config);
+  if (s.scan_matching) {
+    Json sm = Json::object();
+    sm.set("method", "icp");
+    sm.set("refined_steps", matched.refined);
+    sm.set("rejected_steps", matched.rejected);
+    sm.set("skipped_steps", matched.skipped);
+    summary.set("scan_matching", sm);
+  }
   beginRunOutputs(s.out_dir, summary, cfg.effectiveIni());
   // The map bounds cover the finer of the two levels' grids.
   MapBounds bounds(s.limits.max_map_cells,

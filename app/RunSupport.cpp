@@ -52,6 +52,14 @@ void loadInputSettings(Config& cfg, const std::string& config_path, RunSettings&
   s.sensor = cfg.getChoice("input", "sensor", "auto", {"auto", "sonar", "laser"});
   s.laser_max_range_m = cfg.getDouble("input", "laser_max_range_m", 0, 0, 1e4);
   s.sonar_max_range_m = cfg.getDouble("input", "sonar_max_range_m", 0, 0, 1e4);
+  s.scan_matching = cfg.getChoice("input", "scan_matching", "off", {"off", "icp"}) == "icp";
+  const ScanMatchOptions d;
+  s.scan_match.max_correction_m =
+      cfg.getDouble("input", "scan_match_max_correction_m", d.max_correction_m, 0, 100);
+  s.scan_match.max_correction_rad =
+      cfg.getDouble("input", "scan_match_max_correction_rad", d.max_correction_rad, 0, 3.15);
+  s.scan_match.min_goodness =
+      cfg.getDouble("input", "scan_match_min_goodness", d.min_goodness, 0, 1);
 }
 
 void loadInitialPose(Config& cfg, const std::string& section, RunSettings& s) {
@@ -165,6 +173,9 @@ void resolveSensor(RunSettings& s, const Log& log) {
   if (n == 0) throw UserError(log.path + ": the log has no " + s.sensor + " data ([input] sensor)");
   if (s.sensor_model == "thesis-binary" && s.sensor != "sonar")
     throw UserError(log.path + ": [sensor] model = thesis-binary needs sonar data, the log has " +
+                    s.sensor);
+  if (s.scan_matching && s.sensor != "laser")
+    throw UserError(log.path + ": [input] scan_matching = icp needs laser data, the run uses " +
                     s.sensor);
 }
 

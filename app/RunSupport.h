@@ -6,6 +6,7 @@
 #include "app/Log.h"
 #include "app/MapWriters.h"
 #include "app/RunLimits.h"
+#include "app/ScanMatching.h"
 #include "dpmap/DPMap.h"
 #include "dpmap/ParticleFilter.h"
 #include "models/SensorModels.h"
@@ -35,6 +36,8 @@ struct RunSettings {
   std::string sensor = "auto";  ///< sonar | laser | auto
   double laser_max_range_m = 0;
   double sonar_max_range_m = 0;
+  bool scan_matching = false;  ///< [input] scan_matching = icp: scan-matched odometry
+  ScanMatchOptions scan_match;
   // [filter]
   dpmap::FilterOptions filter;
   uint64_t seed = 1;

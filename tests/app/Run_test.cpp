@@ -208,6 +208,15 @@ TEST(Run, MrptRawlogLoop5AndCarmenRunToTheEnd) {
     EXPECT_EQ(dpslam::readTum((out / "trajectory.tum").string()).size(), c.steps) << c.log;
     const std::string summary = slurp(out / "summary.json");
     EXPECT_NE(summary.find("\"format\": \"" + c.format + "\""), std::string::npos) << summary;
+    // The same log with scan-matched odometry: every step still runs, and the summary says
+    // how many increments the scan match refined.
+    const Result m =
+        run("'" + ini.string() + "' --set input.scan_matching=icp --out " + out.string(), out);
+    ASSERT_EQ(m.code, 0) << c.log << ": " << m.err;
+    EXPECT_EQ(dpslam::readTum((out / "trajectory.tum").string()).size(), c.steps) << c.log;
+    const std::string ms = slurp(out / "summary.json");
+    EXPECT_NE(ms.find("\"scan_matching\""), std::string::npos) << ms;
+    EXPECT_EQ(ms.find("\"refined_steps\": 0,"), std::string::npos) << ms;
   }
   fs::remove_all(out);
 }
@@ -269,6 +278,28 @@ TEST(RunSlow, DefaultConfigOnTheTrackBeatsDeadReckoning) {
   std::printf("track ATE RMSE: dead reckoning %.3f m, DP-SLAM (default.ini) %.3f m\n", dr, slam);
   EXPECT_NEAR(dr, 0.292, 0.005);
   EXPECT_LT(slam, 0.6 * dr);
+  fs::remove_all(out);
+}
+
+TEST(RunSlow, MrptMalagaRawlogWithScanMatchingEndsNearMrptsReference) {
+  // config/mrpt-malaga.ini as shipped (225 frames, 50 particles, scan-matched odometry).
+  // MRPT's RBPF test expects the final pose near (3.45, -18.04, -86.5 deg) and allows 1 m.
+  // Measured (seed 1): 1.155 m and 0.5 deg from it; without scan matching 2.27 m and 9.2 deg;
+  // the wheel odometry ends 8.8 m away. Asserted: the gain from scan matching.
+  const fs::path out = tempDir("malaga");
+  const Result r =
+      run(kSource + "/config/mrpt-malaga.ini --set output.progress=off --out " + out.string(), out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto traj = dpslam::readTum((out / "trajectory.tum").string());
+  ASSERT_EQ(traj.size(), 225u);
+  const dpmap::Pose2 last = traj.back().pose;
+  const double d = std::hypot(last.x_m - 3.45, last.y_m + 18.04);
+  const double dyaw = std::abs(dpmap::wrapAngle(last.theta_rad + 86.5 * M_PI / 180));
+  std::printf("malaga final pose (%.2f, %.2f, %.1f deg): %.3f m, %.2f deg from MRPT's reference\n",
+              last.x_m, last.y_m, last.theta_rad * 180 / M_PI, d, dyaw * 180 / M_PI);
+  EXPECT_LT(d, 1.5);
+  EXPECT_LT(dyaw, 3 * M_PI / 180);
+  EXPECT_NE(slurp(out / "summary.json").find("\"scan_matching\""), std::string::npos);
   fs::remove_all(out);
 }
 
@@ -381,6 +412,9 @@ TEST(Run, BadInputIsAOneLineErrorWithoutOutputs) {
   check(kDefault + " --set filter.mode=layered", "[filter] mode");
   check(kDefault + " --set hierarchy.segment_steps=0", "[hierarchy] segment_steps");
   check(kDefault + " --set high_sensor.sigma_m=-2", "[high_sensor] sigma_m");
+  check(kDefault + " --set input.scan_matching=yes", "[input] scan_matching");
+  check(kDefault + " --set input.scan_matching=icp", "scan_matching = icp needs laser data");
+  check(kDefault + " --set input.scan_match_min_goodness=2", "[input] scan_match_min_goodness");
   // A corrupt log: garbage bytes.
   const fs::path junk = dir / "junk.log";
   std::ofstream(junk) << "Odometry 1 2\nLaser 3 1 2\n";
