@@ -29,7 +29,9 @@ void experiment(const uint8_t* data, std::size_t size) {
   // Expanding and checking ~10^5 runs takes over 10 s under the sanitizers (a libFuzzer
   // timeout, not a product problem: `dpslam batch --list` lists them in 0.3 s); large
   // expansions are the same product of value lists as small ones, so only the count is checked.
-  constexpr double kMaxExpandedRuns = 5000;
+  // 5,000 was still too many: a 2,187-run expansion took 8 s under ASan with libFuzzer's leak
+  // check at nice 19 on a loaded machine (regressions/experiment/seven-sweeps-slow-to-expand).
+  constexpr double kMaxExpandedRuns = 500;
   if (count > kMaxExpandedRuns) return;
   std::vector<BatchRun> runs;
   try {
