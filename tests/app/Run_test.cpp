@@ -235,8 +235,9 @@ const std::string kOfficeGt = kSource + "/datasets/office/office.groundtruth.tum
 
 TEST(RunSlow, OfficeLaserFlatAndHierarchicalAgainstDeadReckoning) {
   // The whole office loop (2237 steps, 75.7 m) with config/office.ini's laser setting.
-  // Measured (seed 1): dead reckoning ATE RMSE 3.107 m; flat, 40 particles: 0.414 m;
-  // hierarchical, 20 low-level + 20 high-level particles (the same budget of 40): ~0.67 m.
+  // Measured (2026-12-16): dead reckoning ATE RMSE 3.107 m; flat, 40 particles: 0.414 m at
+  // seed 1 (seeds 2, 3: 0.180, 0.165 m); hierarchical, 20 low-level + 20 high-level particles
+  // (the same budget of 40): 0.319 m at seed 1 (seeds 2, 3: 0.379, 0.388 m).
   const fs::path flat = tempDir("office_flat"), hier = tempDir("office_hier");
   const Result a = run(kOffice + " --set output.progress=off --out " + flat.string(), flat);
   ASSERT_EQ(a.code, 0) << a.err;
@@ -252,8 +253,9 @@ TEST(RunSlow, OfficeLaserFlatAndHierarchicalAgainstDeadReckoning) {
   EXPECT_NEAR(dr, 3.107, 0.01);
   EXPECT_LT(e_flat, dr / 4) << "flat " << e_flat;  // several times smaller
   EXPECT_LT(e_hier, dr / 3) << "hierarchical " << e_hier;
-  // Not asserted, reported: on this world hierarchical mode is worse than flat with the same
-  // budget (measured 0.67 m against 0.41 m); see the README's hierarchical section.
+  // Not asserted, reported: hierarchical beats flat at this seed but is worse on average over
+  // seeds 1-3 (0.362 m against 0.253 m); asserting this seed's order would hide that. See the
+  // README's hierarchical section.
   std::printf("office ATE RMSE: dead reckoning %.3f m, flat %.3f m, hierarchical %.3f m\n", dr,
               e_flat, e_hier);
   // The hierarchical run's stats name both levels; its summary says which mode ran.
