@@ -55,14 +55,17 @@ no half-written folder (an existing DIR is replaced only on success).
 CONFIG.ini is a 'dpslam run' config plus these sections (see config/compare-track.ini and
 config/compare-malaga.ini, which document every key):
   [input] [filter] [motion] [sensor] [output]
-            as for 'dpslam run'; [input] is shared by both methods ([output] dir is
+            as for 'dpslam run'; [input] is shared by both methods, except
+            scan_matching, which refines DP-SLAM's odometry only (MRPT gets the log's
+            own odometry; its PF_algorithm decides any scan matching) ([output] dir is
             ignored: DP-SLAM writes to DIR/dpslam)
   [rbpf]    MRPT's side: mrpt_section (MappingApplication) names the MRPT rbpf-slam
             section, which with its '<section>_*' sections is handed to MRPT's own loader
             unchanged (paste your rbpf-slam config); or mrpt_config = FILE for a separate
             MRPT INI (keys of such sections here then override the file's, e.g.
-            --set MappingApplication.sampleSize=40); motion_section (motion) names a section with the odometry model of
-            MRPT's actions (model = mrpt_gaussian | thrun and their parameters);
+            --set MappingApplication.sampleSize=40); motion_section (motion) names a
+            section with the odometry model of MRPT's actions (model = mrpt_gaussian |
+            thrun and their parameters);
             seed and initial_pose default to [filter]'s; split_sonar (true): one
             CObservationRange per sonar; progress
   [groundtruth]

@@ -56,7 +56,9 @@ CONFIG.ini, read exactly as 'dpslam run' reads it, and writes in the output fold
 This is the baseline half of 'dpslam compare'; it is usable on its own.
 
 config sections:
-  [input]    as for 'dpslam run' (log, format, sensor, max_steps, laser/sonar_max_range_m)
+  [input]    as for 'dpslam run' (log, format, sensor, max_steps, laser/sonar_max_range_m);
+             scan_matching is accepted (a compare config's [input] is shared) but not used:
+             MRPT reads the log's own odometry (its PF_algorithm decides any scan matching)
   [rbpf]     mrpt_section    section of the MRPT rbpf-slam config (MappingApplication);
                              it and its '<section>_*' sections go to MRPT's own loader
              mrpt_config     a separate MRPT rbpf-slam INI instead (relative to CONFIG.ini);
