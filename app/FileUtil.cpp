@@ -86,7 +86,7 @@ StreamingOutputFile::~StreamingOutputFile() {
 }
 
 void StreamingOutputFile::fail(int err) {
-  std::fclose(f_);
+  if (f_) std::fclose(f_);
   f_ = nullptr;
   std::error_code ec;
   fs::remove(tmp_, ec);
@@ -104,13 +104,8 @@ void StreamingOutputFile::commit() {
   errno = 0;
   if (std::fflush(f_) != 0 || ::fsync(::fileno(f_)) != 0) fail(errno);
   std::FILE* f = f_;
-  f_ = nullptr;
-  if (std::fclose(f) != 0) {
-    const int err = errno;
-    std::error_code ec;
-    fs::remove(tmp_, ec);
-    throw UserError(path_ + ": write failed: " + std::strerror(err ? err : EIO));
-  }
+  f_ = nullptr;  // closed below whatever fclose returns
+  if (std::fclose(f) != 0) fail(errno);
   std::error_code ec;
   fs::rename(tmp_, path_, ec);
   if (ec) {
