@@ -41,7 +41,9 @@ const char* kRunHelp =
 Runs DP-SLAM on the log named in CONFIG.ini and writes, in the output folder:
   trajectory.tum           best final particle's whole path (through its ancestry)
   trajectory_filtered.tum  best particle at each step, as it was then
-  map.png, map_path.png    final map of the best particle (and with the path drawn)
+  map.png, map_path.png    final map of the best particle; map_path.png adds trajectory.tum
+                           (red) and the odometry the filter was given (blue: scan-matched
+                           with [input] scan_matching = icp)
   map.gridmap.gz           MRPT COccupancyGridMap2D
   map.pgm, map.yaml        ROS map_server map
   map.bt                   OctoMap of the map, cells extruded to [output] octomap_height_m
