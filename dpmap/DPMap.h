@@ -18,6 +18,7 @@
 #include "dpmap/Cells.h"
 #include "dpmap/Models.h"
 #include "dpmap/ObservationMap.h"
+#include "dpmap/ThreadPool.h"
 
 #include <algorithm>
 #include <climits>
@@ -120,9 +121,11 @@ class DPMap final : private PruneListener {
   /// Applies recorded insert deltas: ops[i] are the deltas of node nodes[i] (a fresh node that
   /// has not written yet). The result is that of nodes[0], nodes[1], ... each writing its ops
   /// in order through write() and Cell::addDelta; the work is done tile by tile, so each cell's
-  /// entries are visited once for all nodes while they are in cache.
+  /// entries are visited once for all nodes while they are in cache. With a pool, runs of whole
+  /// tiles go to its threads (a cell belongs to one tile, so to one thread); each thread's cell
+  /// lists are appended in tile order, so the map is the same for any number of threads.
   void applyDeltas(const std::vector<NodeId>& nodes,
-                   const std::vector<std::vector<DeltaOp<Cell>>>& ops) {
+                   const std::vector<std::vector<DeltaOp<Cell>>>& ops, ThreadPool* pool = nullptr) {
     if (nodes.size() != ops.size()) throw InvalidArgument("DPMap::applyDeltas: sizes differ");
     ++write_epoch_;
     writer_ = kNoNode;
@@ -132,6 +135,7 @@ class DPMap final : private PruneListener {
       if (!tree_.valid(nodes[i]) || !tree_.node(nodes[i]).cells.empty())
         throw InvalidArgument("DPMap::applyDeltas: nodes must be fresh, valid nodes");
       for (const auto& op : ops[i]) {
+        if (op.particle != i) throw InvalidArgument("DPMap::applyDeltas: ops[i] must be node i's");
         tx0 = std::min<int64_t>(tx0, op.cell.x >> Grid::kTileBits);
         tx1 = std::max<int64_t>(tx1, op.cell.x >> Grid::kTileBits);
         ty0 = std::min<int64_t>(ty0, op.cell.y >> Grid::kTileBits);
@@ -140,10 +144,15 @@ class DPMap final : private PruneListener {
       n_ops += ops[i].size();
     }
     if (n_ops == 0) return;
+    const std::size_t n_lanes = pool ? pool->threads() : 1;
+    if (lanes_.size() < n_lanes) lanes_.resize(n_lanes);
     const int64_t w = tx1 - tx0 + 1, h = ty1 - ty0 + 1;
-    if (w * h > (int64_t{1} << 22)) {  // scattered beyond any scan: node by node
+    if (w * h > (int64_t{1} << 22)) {  // scattered beyond any scan: node by node, one thread
+      Lane& lane = lanes_[0];
+      lane.begin(nodes.size());
       for (std::size_t i = 0; i < nodes.size(); ++i)
-        for (const auto& op : ops[i]) applyOne(nodes[i], op);
+        for (const auto& op : ops[i]) applyOne(nodes[i], i, op, lane, false);
+      finishLanes(nodes, 1);
       return;
     }
     // Stable counting sort of the ops by tile, keeping node order within a tile.
@@ -158,7 +167,44 @@ class DPMap final : private PruneListener {
     order_.resize(n_ops);
     for (std::size_t i = 0; i < ops.size(); ++i)
       for (const auto& op : ops[i]) order_[bucket_start_[bucket(op.cell)]++] = &op;
-    for (const DeltaOp<Cell>* op : order_) applyOne(nodes[op->particle], *op);
+    // Allocate every tile written here (and grow the grid) before the threads start, so that
+    // the slots they reach through grid_.at() already exist and never move.
+    std::size_t tile = SIZE_MAX;
+    for (const DeltaOp<Cell>* op : order_)
+      if (const std::size_t b = bucket(op->cell); b != tile) {
+        tile = b;
+        grid_.at(op->cell);
+      }
+    // Lane k takes the ops from cut[k] to cut[k+1], cut at tile boundaries near equal shares.
+    cut_.assign(n_lanes + 1, n_ops);
+    cut_[0] = 0;
+    for (std::size_t k = 1; k < n_lanes; ++k) {
+      std::size_t c = std::max(cut_[k - 1], n_ops * k / n_lanes);
+      while (c > cut_[k - 1] && c < n_ops && bucket(order_[c]->cell) == bucket(order_[c - 1]->cell))
+        ++c;
+      cut_[k] = c;
+    }
+    const auto run = [&](std::size_t k) {
+      Lane& lane = lanes_[k];
+      lane.begin(nodes.size());
+      std::size_t lane_tile = SIZE_MAX;
+      for (std::size_t q = cut_[k]; q < cut_[k + 1]; ++q) {
+        const DeltaOp<Cell>& op = *order_[q];
+        if (const std::size_t b = bucket(op.cell); b != lane_tile) {
+          lane_tile = b;
+          lane.nextTile();
+        }
+        applyOne(nodes[op.particle], op.particle, op, lane, true);
+      }
+    };
+    if (pool && n_lanes > 1) {
+      pool->parallelFor(n_lanes, [&](std::size_t b, std::size_t e) {
+        for (std::size_t k = b; k < e; ++k) run(k);
+      });
+    } else {
+      run(0);
+    }
+    finishLanes(nodes, n_lanes);
   }
 
   /// Rebuilds the ancestry index if the tree's structure changed. Call before parallel reads.
@@ -250,7 +296,47 @@ class DPMap final : private PruneListener {
     return best ? &best->value : nullptr;
   }
 
-  void applyOne(NodeId node, const DeltaOp<Cell>& op) {
+  /// What a parent's map holds at one cell, remembered for its other children (applyDeltas).
+  struct Inherited {
+    NodeId parent = kNoNode;
+    uint32_t stamp = 0;  ///< valid while equal to the lane's stamp
+    bool known = false;
+    Cell value{};
+  };
+  /// One thread's share of applyDeltas: what it adds to the shared bookkeeping, merged after.
+  struct Lane {
+    // Siblings (children of one parent, adjacent in `nodes` after resampling) inherit the same
+    // value at a cell: remember, per cell of the current tile, the last parent read there.
+    std::vector<Inherited> memo;
+    uint32_t stamp = 0;
+    std::vector<Slot*> dirty;
+    std::vector<std::vector<CellIndex>> cells;  // by position in `nodes`
+    std::size_t entries = 0;
+    bool tail_has_indexed = false;
+    void begin(std::size_t n_nodes) {
+      memo.resize(std::size_t{Grid::kTileSize} * Grid::kTileSize);
+      nextTile();
+      dirty.clear();
+      if (cells.size() < n_nodes) cells.resize(n_nodes);
+      for (auto& c : cells) c.clear();
+      entries = 0;
+      tail_has_indexed = false;
+    }
+    void nextTile() {
+      if (++stamp == 0) {
+        for (auto& m : memo) m.stamp = 0;
+        stamp = 1;
+      }
+    }
+  };
+  static std::size_t localIndex(CellIndex c) {
+    constexpr int32_t m = Grid::kTileSize - 1;
+    return static_cast<std::size_t>(((c.y & m) << Grid::kTileBits) | (c.x & m));
+  }
+
+  /// Lane-local: touches only op.cell's slot and the lane, so lanes of disjoint tiles may run
+  /// at once (the tree and the index are only read).
+  void applyOne(NodeId node, std::size_t pos, const DeltaOp<Cell>& op, Lane& lane, bool use_memo) {
     Slot& s = grid_.at(op.cell);
     // Ops of one node arrive together per tile: its entry, if any, is the cell's last one.
     if (s.entries.size() > s.sorted && s.entries.back().node == node) {
@@ -258,13 +344,36 @@ class DPMap final : private PruneListener {
       return;
     }
     const NodeId parent = tree_.node(node).parent;
-    const Cell* inherited = parent == kNoNode ? nullptr : read(parent, op.cell);
-    const Cell init = Cell::applyDelta(inherited, op.delta);
+    Cell init;
+    Inherited* memo = use_memo ? &lane.memo[localIndex(op.cell)] : nullptr;
+    // Parents do not write during applyDeltas, so a remembered value stays right.
+    if (memo && memo->stamp == lane.stamp && memo->parent == parent) {
+      init = Cell::applyDelta(memo->known ? &memo->value : nullptr, op.delta);
+    } else {
+      const Cell* inherited = parent == kNoNode ? nullptr : read(parent, op.cell);
+      if (memo) *memo = {parent, lane.stamp, inherited != nullptr, inherited ? *inherited : Cell{}};
+      init = Cell::applyDelta(inherited, op.delta);
+    }
     s.entries.push_back({node, Grid::kNoUp, init});
-    if (indexFresh() && isIndexed(node)) tail_has_indexed_ = true;
-    markDirty(s, 0);
-    tree_.node(node).cells.push_back(op.cell);
-    ++entry_count_;
+    if (indexFresh() && isIndexed(node)) lane.tail_has_indexed = true;
+    if (!(s.flags & kDirty)) lane.dirty.push_back(&s);
+    s.flags |= kDirty;
+    lane.cells[pos].push_back(op.cell);
+    ++lane.entries;
+  }
+
+  /// Merges the lanes' bookkeeping in lane order (= tile order, as one thread would have).
+  void finishLanes(const std::vector<NodeId>& nodes, std::size_t n_lanes) {
+    for (std::size_t k = 0; k < n_lanes; ++k) {
+      Lane& lane = lanes_[k];
+      dirty_.insert(dirty_.end(), lane.dirty.begin(), lane.dirty.end());
+      for (std::size_t i = 0; i < nodes.size(); ++i) {
+        auto& into = tree_.node(nodes[i]).cells;
+        into.insert(into.end(), lane.cells[i].begin(), lane.cells[i].end());
+      }
+      entry_count_ += lane.entries;
+      tail_has_indexed_ = tail_has_indexed_ || lane.tail_has_indexed;
+    }
   }
 
   static const Entry* findInTail(const Slot& s, NodeId node) {
@@ -452,6 +561,8 @@ class DPMap final : private PruneListener {
   mutable std::vector<Entry> merge_buf_;
   std::vector<std::size_t> bucket_start_;  // applyDeltas scratch
   std::vector<const DeltaOp<Cell>*> order_;
+  std::vector<std::size_t> cut_;
+  std::vector<Lane> lanes_;
   // Pruning scratch, by node id: deleted or merged away in prune number `prune_stamp_` (with
   // the survivor in alias_, kNoNode if deleted); seen_ / seen_at_ find repeats in one cell.
   std::vector<uint32_t> gone_, seen_, seen_at_;

@@ -175,7 +175,7 @@ class ParticleFilter {
         }
       });
       for (std::size_t i = 0; i < P; ++i) new_nodes_[i] = next_[i].node;
-      map_.applyDeltas(new_nodes_, ops_);
+      map_.applyDeltas(new_nodes_, ops_, &pool_);
     } else {
       for (std::size_t i = 0; i < P; ++i) {
         const std::size_t j = ancestors_[i];

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
 #include <vector>
 
@@ -139,6 +140,99 @@ TEST(DPMapOracle, PenetrationCellsOneParticle) {
 }
 TEST(DPMapOracle, SeveralSeeds) {
   for (uint64_t seed = 10; seed < 20; ++seed) runOracle<BinaryCell>({5, 6, 4, 300, seed});
+}
+
+// applyDeltas (how the filter writes recorded inserts): tile by tile, split across a pool's
+// threads, with siblings sharing what their parent holds at a cell. Every particle's map must
+// be the oracle's (deltas added in node order, each node's ops in its order), for any number of
+// threads, over a region of many tiles.
+void runDeltaOracle(std::size_t threads, uint64_t seed) {
+  using Oracle = std::map<CellIndex, PenetrationCell>;
+  const std::size_t P = 12;
+  const int region = 90;  // 90 x 90 cells: about 36 tiles of 16 x 16
+  Rng rng(seed);
+  ThreadPool pool(threads);
+  DPMap<PenetrationCell> m;
+  const NodeId root = m.tree().addRoot({0, 0, 0});
+  std::vector<NodeId> leaves;
+  for (std::size_t i = 0; i < P; ++i) leaves.push_back(m.tree().addChild(root, {0, 0, 0}, 0, 0));
+  m.prune({root}, leaves);
+  std::vector<Oracle> oracle(P);
+  std::map<CellIndex, bool> seen;
+  std::vector<CellIndex> touched;
+  for (int g = 1; g <= 40; ++g) {
+    // Ancestors sorted (as systematic resampling gives, siblings adjacent) or shuffled.
+    std::vector<std::size_t> anc(P);
+    const std::size_t few = 1 + rng() % 4;
+    for (auto& a : anc) a = rng() % 3 == 0 ? rng() % P : rng() % few;
+    if (rng() % 2) std::sort(anc.begin(), anc.end());
+    std::vector<NodeId> next(P);
+    std::vector<Oracle> next_oracle(P);
+    std::vector<std::vector<DeltaOp<PenetrationCell>>> ops(P);
+    // A ray-like walk per node from a shared start, so siblings touch the same cells, some
+    // cells several times, and now and then a far cell that grows the grid.
+    const int sx = static_cast<int>(rng() % region) - region / 2;
+    const int sy = static_cast<int>(rng() % region) - region / 2;
+    for (std::size_t i = 0; i < P; ++i) {
+      next[i] = m.tree().addChild(leaves[anc[i]], {double(g), 0, 0}, 0, uint64_t(g));
+      next_oracle[i] = oracle[anc[i]];
+      int x = sx, y = sy;
+      for (int k = static_cast<int>(rng() % 200); k > 0; --k) {
+        x = std::clamp(x + static_cast<int>(rng() % 3) - 1, -region / 2, region / 2);
+        y = std::clamp(y + static_cast<int>(rng() % 3) - 1, -region / 2, region / 2);
+        CellIndex c{x, y};
+        if (rng() % 300 == 0) c = {static_cast<int32_t>(rng() % 3000) - 1500, 7};
+        PenetrationCell d{static_cast<float>(rng.uniform()), static_cast<float>(rng() % 2)};
+        ops[i].push_back({c, static_cast<uint32_t>(i), d});
+        PenetrationCell& v = next_oracle[i][c];  // zero if the particle never saw c
+        PenetrationCell::addDelta(v, d);
+        if (!seen.count(c)) {
+          seen[c] = true;
+          touched.push_back(c);
+        }
+      }
+    }
+    m.applyDeltas(next, ops, &pool);
+    const std::vector<NodeId> old = leaves;
+    leaves = next;
+    oracle = next_oracle;
+    m.prune(old, leaves);
+    ASSERT_EQ(m.tree().checkInvariants(leaves), "") << "generation " << g;
+    m.prepareReads();
+    std::size_t entries = 0;
+    m.cells().forEachCell([&](CellIndex, const auto& slot) { entries += slot.entries.size(); });
+    ASSERT_EQ(m.entryCount(), entries) << "generation " << g;
+    for (std::size_t i = 0; i < P; ++i)
+      for (const CellIndex c : touched) {
+        const PenetrationCell* got = m.read(leaves[i], c);
+        const auto it = oracle[i].find(c);
+        ASSERT_EQ(got != nullptr, it != oracle[i].end()) << "gen " << g << " particle " << i;
+        if (got) {
+          ASSERT_EQ(got->d_m, it->second.d_m) << "gen " << g << " particle " << i;  // exact
+          ASSERT_EQ(got->h, it->second.h) << "gen " << g << " particle " << i;
+        }
+      }
+  }
+  EXPECT_GT(m.cells().tileCount(), 20u);  // the work was spread over many tiles
+}
+
+TEST(DPMapOracle, AppliedDeltasOneThread) {
+  runDeltaOracle(1, 31);
+}
+TEST(DPMapOracle, AppliedDeltasTwoThreads) {
+  runDeltaOracle(2, 32);
+}
+TEST(DPMapOracle, AppliedDeltasFiveThreads) {
+  for (uint64_t seed = 40; seed < 43; ++seed) runDeltaOracle(5, seed);
+}
+
+TEST(DPMap, AppliedDeltasMustBelongToTheirNode) {
+  DPMap<PenetrationCell> m;
+  const NodeId root = m.tree().addRoot({0, 0, 0});
+  const NodeId a = m.tree().addChild(root, {0, 0, 0}, 0, 1);
+  std::vector<std::vector<DeltaOp<PenetrationCell>>> ops(1);
+  ops[0].push_back({{0, 0}, 1, {1, 0}});  // says particle 1, but it is node a's list
+  EXPECT_THROW(m.applyDeltas({a}, ops), InvalidArgument);
 }
 
 TEST(DPMap, TreeAndEntryCountsStayBoundedOver10000Steps) {
