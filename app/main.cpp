@@ -4,6 +4,8 @@
 #include "app/Commands.h"
 #include "app/Config.h"
 
+#include <malloc.h>
+
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -38,6 +40,9 @@ void printHelp() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // One malloc arena for all threads: the map's cells are allocated by whichever thread writes
+  // their tile, and a second arena kept ~12 MB more resident on loop5 at 2 threads, no faster.
+  mallopt(M_ARENA_MAX, 1);
   if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
     printHelp();
     return argc < 2 ? 2 : 0;
