@@ -442,7 +442,7 @@ class DPMap final : private PruneListener {
     const auto by_pre = [&](const Entry& a, const Entry& b) { return pre_[a.node] < pre_[b.node]; };
     for (Slot* s : dirty_) {
       auto& e = s->entries;
-      if ((s->flags & kPruned) || s->sorted == 0) {
+      if (s->sorted == 0) {
         std::sort(e.begin(), e.end(), by_pre);
       } else if (s->sorted < e.size()) {
         // The sorted head kept its order; sort the new tail and merge the two.
@@ -486,8 +486,12 @@ class DPMap final : private PruneListener {
         cell_stamp_ = 1;
       }
       auto& e = s->entries;
-      std::size_t out = 0;
+      // Survivors keep their relative order, and an entry relabelled to the node it merged
+      // into is still in place (only deleted nodes lay between the two): the sorted head stays
+      // sorted, so the cell's sort only has to merge in its tail.
+      std::size_t out = 0, head = 0;
       for (std::size_t i = 0; i < e.size(); ++i) {
+        if (i == s->sorted) head = out;
         const Entry en = e[i];
         if (gone_[en.node] == prune_stamp_ && alias_[en.node] == kNoNode) {  // deleted
           --entry_count_;
@@ -506,7 +510,9 @@ class DPMap final : private PruneListener {
         seen_at_[f] = static_cast<uint32_t>(out);
         e[out++] = {f, depth_key, en.value};  // `up` holds the depth key until sorted
       }
+      if (s->sorted >= e.size()) head = out;
       e.resize(out);
+      s->sorted = static_cast<uint32_t>(head);
     }
   }
 
