@@ -40,6 +40,10 @@ class DPMap final : private PruneListener {
   DPMap(const DPMap&) = delete;
   DPMap& operator=(const DPMap&) = delete;
 
+  /// Threads for the per-cell work of prune() and prepareReads() (the map is the same for any
+  /// number). The pool must outlive its use here; nullptr = the caller's thread only.
+  void setThreadPool(ThreadPool* pool) { pool_ = pool; }
+
   AncestryTree& tree() { return tree_; }
   const AncestryTree& tree() const { return tree_; }
   const Grid& cells() const { return grid_; }
@@ -228,8 +232,6 @@ class DPMap final : private PruneListener {
     if (gone_.size() < n) {
       gone_.resize(n, 0);
       alias_.resize(n, kNoNode);
-      seen_.resize(n, 0);
-      seen_at_.resize(n, 0);
     }
     if (++prune_stamp_ == 0) {
       std::fill(gone_.begin(), gone_.end(), 0);
@@ -440,32 +442,62 @@ class DPMap final : private PruneListener {
   /// Sorts every dirty cell by the (fresh) index and links each entry to its nearest ancestor.
   void sortDirtyCells() const {
     const auto by_pre = [&](const Entry& a, const Entry& b) { return pre_[a.node] < pre_[b.node]; };
-    for (Slot* s : dirty_) {
+    forDirtyCells([&](CellLane& lane, Slot* s) {
       auto& e = s->entries;
       if (s->sorted == 0) {
         std::sort(e.begin(), e.end(), by_pre);
       } else if (s->sorted < e.size()) {
         // The sorted head kept its order; sort the new tail and merge the two.
         std::sort(e.begin() + s->sorted, e.end(), by_pre);
-        merge_buf_.resize(e.size());
+        lane.merge_buf.resize(e.size());
         std::merge(e.begin(), e.begin() + s->sorted, e.begin() + s->sorted, e.end(),
-                   merge_buf_.begin(), by_pre);
-        std::copy(merge_buf_.begin(), merge_buf_.end(), e.begin());
+                   lane.merge_buf.begin(), by_pre);
+        std::copy(lane.merge_buf.begin(), lane.merge_buf.end(), e.begin());
       }
       // Nearest enclosing entry of each, with a stack of the open intervals.
-      open_.clear();
+      auto& open = lane.open;
+      open.clear();
       for (uint32_t i = 0; i < e.size(); ++i) {
         const uint32_t p = pre_[e[i].node];
-        while (!open_.empty() && end_[e[open_.back()].node] <= p) open_.pop_back();
-        e[i].up = open_.empty() ? Grid::kNoUp : open_.back();
-        open_.push_back(i);
+        while (!open.empty() && end_[e[open.back()].node] <= p) open.pop_back();
+        e[i].up = open.empty() ? Grid::kNoUp : open.back();
+        open.push_back(i);
       }
       s->sorted = static_cast<uint32_t>(e.size());
       s->flags = 0;
       if (e.capacity() > 16 && e.capacity() > 4 * e.size()) e.shrink_to_fit();
-    }
+    });
     dirty_.clear();
     tail_has_indexed_ = false;
+  }
+
+  /// Scratch of one thread working on dirty cells (sortDirtyCells, applyPrune).
+  struct CellLane {
+    std::vector<Entry> merge_buf;
+    std::vector<uint32_t> open;
+    std::vector<uint32_t> seen, seen_at;  // by node id: has an entry in the cell at hand
+    uint32_t cell_stamp = 0;
+    std::size_t removed = 0;       // entries dropped
+    std::vector<NodeId> repeated;  // one item per cell a survivor now lists twice
+  };
+  /// Calls f(lane, slot) for every dirty cell, the cells split in contiguous runs over the
+  /// pool's threads. f must touch only that slot and its lane: cells are independent.
+  template <class F>
+  void forDirtyCells(F&& f) const {
+    const std::size_t n = dirty_.size();
+    const std::size_t lanes = (pool_ && n >= 512) ? pool_->threads() : 1;
+    if (cell_lanes_.size() < lanes) cell_lanes_.resize(lanes);
+    const auto run = [&](std::size_t k) {
+      for (std::size_t i = n * k / lanes; i < n * (k + 1) / lanes; ++i)
+        f(cell_lanes_[k], dirty_[i]);
+    };
+    if (lanes > 1) {
+      pool_->parallelFor(lanes, [&](std::size_t b, std::size_t e) {
+        for (std::size_t k = b; k < e; ++k) run(k);
+      });
+    } else {
+      run(0);
+    }
   }
 
   NodeId resolve(NodeId n) const {
@@ -479,11 +511,20 @@ class DPMap final : private PruneListener {
   /// cell the deeper node's value (the larger pre-order in the index built before the prune)
   /// wins. Then drops repeated items from cell lists that became mostly repeats.
   void applyPrune() {
-    for (Slot* s : dirty_) {
-      if (!(s->flags & kPruned)) continue;
-      if (++cell_stamp_ == 0) {
-        std::fill(seen_.begin(), seen_.end(), 0);
-        cell_stamp_ = 1;
+    const std::size_t n_nodes = tree_.capacity();
+    for (auto& lane : cell_lanes_) {
+      lane.removed = 0;
+      lane.repeated.clear();
+    }
+    forDirtyCells([&](CellLane& lane, Slot* s) {
+      if (!(s->flags & kPruned)) return;
+      if (lane.seen.size() < n_nodes) {
+        lane.seen.resize(n_nodes, 0);
+        lane.seen_at.resize(n_nodes, 0);
+      }
+      if (++lane.cell_stamp == 0) {
+        std::fill(lane.seen.begin(), lane.seen.end(), 0);
+        lane.cell_stamp = 1;
       }
       auto& e = s->entries;
       // Survivors keep their relative order, and an entry relabelled to the node it merged
@@ -494,25 +535,29 @@ class DPMap final : private PruneListener {
         if (i == s->sorted) head = out;
         const Entry en = e[i];
         if (gone_[en.node] == prune_stamp_ && alias_[en.node] == kNoNode) {  // deleted
-          --entry_count_;
+          ++lane.removed;
           continue;
         }
         const uint32_t depth_key = pre_[en.node];
         const NodeId f = resolve(en.node);
-        if (seen_[f] == cell_stamp_) {  // the survivor already has an entry here
-          Entry& kept = e[seen_at_[f]];
+        if (lane.seen[f] == lane.cell_stamp) {  // the survivor already has an entry here
+          Entry& kept = e[lane.seen_at[f]];
           if (depth_key > kept.up) kept = {f, depth_key, en.value};
-          --entry_count_;
-          ++tree_.node(f).repeated_cells;
+          ++lane.removed;
+          lane.repeated.push_back(f);
           continue;
         }
-        seen_[f] = cell_stamp_;
-        seen_at_[f] = static_cast<uint32_t>(out);
+        lane.seen[f] = lane.cell_stamp;
+        lane.seen_at[f] = static_cast<uint32_t>(out);
         e[out++] = {f, depth_key, en.value};  // `up` holds the depth key until sorted
       }
       if (s->sorted >= e.size()) head = out;
       e.resize(out);
       s->sorted = static_cast<uint32_t>(head);
+    });
+    for (auto& lane : cell_lanes_) {
+      entry_count_ -= lane.removed;
+      for (NodeId f : lane.repeated) ++tree_.node(f).repeated_cells;
     }
   }
 
@@ -563,17 +608,17 @@ class DPMap final : private PruneListener {
   mutable bool tail_has_indexed_ = false;
   mutable std::vector<Slot*> dirty_;
   mutable std::vector<std::pair<NodeId, std::size_t>> dfs_;
-  mutable std::vector<uint32_t> open_;
-  mutable std::vector<Entry> merge_buf_;
+  mutable std::vector<CellLane> cell_lanes_;
+  ThreadPool* pool_ = nullptr;             // spreads per-cell work; nullptr = the caller's thread
   std::vector<std::size_t> bucket_start_;  // applyDeltas scratch
   std::vector<const DeltaOp<Cell>*> order_;
   std::vector<std::size_t> cut_;
   std::vector<Lane> lanes_;
   // Pruning scratch, by node id: deleted or merged away in prune number `prune_stamp_` (with
-  // the survivor in alias_, kNoNode if deleted); seen_ / seen_at_ find repeats in one cell.
-  std::vector<uint32_t> gone_, seen_, seen_at_;
+  // the survivor in alias_, kNoNode if deleted).
+  std::vector<uint32_t> gone_;
   std::vector<NodeId> alias_;
-  uint32_t prune_stamp_ = 0, cell_stamp_ = 0;
+  uint32_t prune_stamp_ = 0;
 };
 
 /// MapView of one particle, for sensor models.

@@ -56,6 +56,7 @@ class ParticleFilter {
       : opt_(options), pool_(options.threads) {
     opt_.validate();
     requireFinite(initial_pose, "ParticleFilter");
+    map_.setThreadPool(&pool_);
     const NodeId root = map_.tree().addRoot(initial_pose);
     particles_.resize(opt_.particles);
     std::vector<NodeId> leaves(opt_.particles);

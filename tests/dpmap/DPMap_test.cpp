@@ -19,6 +19,7 @@ struct Scenario {
   int writes_per_node;  // ... receive this many random writes per new node
   int generations;
   uint64_t seed;
+  std::size_t threads = 1;  // > 1: prune and prepareReads spread their per-cell work
 };
 
 // Random cell payload updates: binary overwrites, penetration accumulates.
@@ -34,7 +35,9 @@ template <class Cell>
 void runOracle(const Scenario& s) {
   using Oracle = std::map<CellIndex, Cell>;
   Rng rng(s.seed);
+  ThreadPool pool(s.threads);
   DPMap<Cell> m;
+  if (s.threads > 1) m.setThreadPool(&pool);
   const NodeId root = m.tree().addRoot({0, 0, 0});
   std::vector<NodeId> leaves;
   std::vector<Oracle> oracle(s.particles);
@@ -138,6 +141,11 @@ TEST(DPMapOracle, PenetrationCells) {
 TEST(DPMapOracle, PenetrationCellsOneParticle) {
   runOracle<PenetrationCell>({1, 6, 5, 1000, 4});
 }
+TEST(DPMapOracle, PerCellWorkOnThreeThreads) {
+  // Enough cells written and pruned per generation (>= 512) for the work to be split.
+  runOracle<PenetrationCell>({17, 80, 120, 40, 5, 3});
+  runOracle<BinaryCell>({9, 60, 150, 40, 6, 2});
+}
 TEST(DPMapOracle, SeveralSeeds) {
   for (uint64_t seed = 10; seed < 20; ++seed) runOracle<BinaryCell>({5, 6, 4, 300, seed});
 }
@@ -153,6 +161,7 @@ void runDeltaOracle(std::size_t threads, uint64_t seed) {
   Rng rng(seed);
   ThreadPool pool(threads);
   DPMap<PenetrationCell> m;
+  m.setThreadPool(&pool);
   const NodeId root = m.tree().addRoot({0, 0, 0});
   std::vector<NodeId> leaves;
   for (std::size_t i = 0; i < P; ++i) leaves.push_back(m.tree().addChild(root, {0, 0, 0}, 0, 0));
