@@ -153,10 +153,11 @@ class DPMap final : private PruneListener {
     const int64_t w = tx1 - tx0 + 1, h = ty1 - ty0 + 1;
     if (w * h > (int64_t{1} << 22)) {  // scattered beyond any scan: node by node, one thread
       Lane& lane = lanes_[0];
-      lane.begin(nodes.size());
+      lane.begin();
       for (std::size_t i = 0; i < nodes.size(); ++i)
-        for (const auto& op : ops[i]) applyOne(nodes[i], i, op, lane, false);
-      finishLanes(nodes, 1);
+        for (const auto& op : ops[i])
+          if (applyOne(nodes[i], op, lane, false)) tree_.node(nodes[i]).cells.push_back(op.cell);
+      finishLanes(1);
       return;
     }
     // Stable counting sort of the ops by tile, keeping node order within a tile.
@@ -188,9 +189,10 @@ class DPMap final : private PruneListener {
         ++c;
       cut_[k] = c;
     }
+    created_.resize(n_ops);
     const auto run = [&](std::size_t k) {
       Lane& lane = lanes_[k];
-      lane.begin(nodes.size());
+      lane.begin();
       std::size_t lane_tile = SIZE_MAX;
       for (std::size_t q = cut_[k]; q < cut_[k + 1]; ++q) {
         const DeltaOp<Cell>& op = *order_[q];
@@ -198,7 +200,7 @@ class DPMap final : private PruneListener {
           lane_tile = b;
           lane.nextTile();
         }
-        applyOne(nodes[op.particle], op.particle, op, lane, true);
+        created_[q] = applyOne(nodes[op.particle], op, lane, true);
       }
     };
     if (pool && n_lanes > 1) {
@@ -208,7 +210,10 @@ class DPMap final : private PruneListener {
     } else {
       run(0);
     }
-    finishLanes(nodes, n_lanes);
+    finishLanes(n_lanes);
+    // Cell lists in tile order, as one thread would have appended them.
+    for (std::size_t q = 0; q < n_ops; ++q)
+      if (created_[q]) tree_.node(nodes[order_[q]->particle]).cells.push_back(order_[q]->cell);
   }
 
   /// Rebuilds the ancestry index if the tree's structure changed. Call before parallel reads.
@@ -312,15 +317,12 @@ class DPMap final : private PruneListener {
     std::vector<Inherited> memo;
     uint32_t stamp = 0;
     std::vector<Slot*> dirty;
-    std::vector<std::vector<CellIndex>> cells;  // by position in `nodes`
     std::size_t entries = 0;
     bool tail_has_indexed = false;
-    void begin(std::size_t n_nodes) {
+    void begin() {
       memo.resize(std::size_t{Grid::kTileSize} * Grid::kTileSize);
       nextTile();
       dirty.clear();
-      if (cells.size() < n_nodes) cells.resize(n_nodes);
-      for (auto& c : cells) c.clear();
       entries = 0;
       tail_has_indexed = false;
     }
@@ -337,13 +339,14 @@ class DPMap final : private PruneListener {
   }
 
   /// Lane-local: touches only op.cell's slot and the lane, so lanes of disjoint tiles may run
-  /// at once (the tree and the index are only read).
-  void applyOne(NodeId node, std::size_t pos, const DeltaOp<Cell>& op, Lane& lane, bool use_memo) {
+  /// at once (the tree and the index are only read). True if it created the node's entry (the
+  /// caller lists the cell for the node).
+  bool applyOne(NodeId node, const DeltaOp<Cell>& op, Lane& lane, bool use_memo) {
     Slot& s = grid_.at(op.cell);
     // Ops of one node arrive together per tile: its entry, if any, is the cell's last one.
     if (s.entries.size() > s.sorted && s.entries.back().node == node) {
       Cell::addDelta(s.entries.back().value, op.delta);
-      return;
+      return false;
     }
     const NodeId parent = tree_.node(node).parent;
     Cell init;
@@ -360,19 +363,15 @@ class DPMap final : private PruneListener {
     if (indexFresh() && isIndexed(node)) lane.tail_has_indexed = true;
     if (!(s.flags & kDirty)) lane.dirty.push_back(&s);
     s.flags |= kDirty;
-    lane.cells[pos].push_back(op.cell);
     ++lane.entries;
+    return true;
   }
 
   /// Merges the lanes' bookkeeping in lane order (= tile order, as one thread would have).
-  void finishLanes(const std::vector<NodeId>& nodes, std::size_t n_lanes) {
+  void finishLanes(std::size_t n_lanes) {
     for (std::size_t k = 0; k < n_lanes; ++k) {
       Lane& lane = lanes_[k];
       dirty_.insert(dirty_.end(), lane.dirty.begin(), lane.dirty.end());
-      for (std::size_t i = 0; i < nodes.size(); ++i) {
-        auto& into = tree_.node(nodes[i]).cells;
-        into.insert(into.end(), lane.cells[i].begin(), lane.cells[i].end());
-      }
       entry_count_ += lane.entries;
       tail_has_indexed_ = tail_has_indexed_ || lane.tail_has_indexed;
     }
@@ -613,6 +612,7 @@ class DPMap final : private PruneListener {
   std::vector<std::size_t> bucket_start_;  // applyDeltas scratch
   std::vector<const DeltaOp<Cell>*> order_;
   std::vector<std::size_t> cut_;
+  std::vector<uint8_t> created_;  // applyDeltas: order_[q] created its node's entry
   std::vector<Lane> lanes_;
   // Pruning scratch, by node id: deleted or merged away in prune number `prune_stamp_` (with
   // the survivor in alias_, kNoNode if deleted).
