@@ -69,6 +69,10 @@ class OwnedBoundedModel final : public dpmap::SensorModel<Cell> {
   double logLikelihood(const dpmap::Pose2& pose, const dpmap::MapView<Cell>& map) const override {
     return bounded_.logLikelihood(pose, map);
   }
+  double quickLogLikelihood(const dpmap::Pose2& pose,
+                            const dpmap::MapView<Cell>& map) const override {
+    return bounded_.quickLogLikelihood(pose, map);
+  }
   void insert(const dpmap::Pose2& pose, dpmap::MapUpdate<Cell>& map) const override {
     bounded_.insert(pose, map);
   }
@@ -155,6 +159,7 @@ void writeOutputs(const RunSettings& s, const Log& log, const RunOutput& r, int 
   summary.set("steps_completed", done);
   summary.set("particles", s.filter.particles);
   summary.set("proposals_per_particle", s.filter.proposals_per_particle);
+  summary.set("prescore_keep", s.filter.prescore_keep);
   summary.set("sensor_model", s.sensor_model);
   summary.set("sensor", s.sensor);
   summary.set("resolution_m", s.sensor_opts.resolution_m);

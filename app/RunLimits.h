@@ -125,6 +125,10 @@ class BoundedSensorModel final : public dpmap::SensorModel<Cell> {
   double logLikelihood(const dpmap::Pose2& pose, const dpmap::MapView<Cell>& map) const override {
     return inner_.logLikelihood(pose, map);
   }
+  double quickLogLikelihood(const dpmap::Pose2& pose,
+                            const dpmap::MapView<Cell>& map) const override {
+    return inner_.quickLogLikelihood(pose, map);
+  }
   void insert(const dpmap::Pose2& pose, dpmap::MapUpdate<Cell>& map) const override {
     Update u(map, bounds_);
     inner_.insert(pose, u);

@@ -38,6 +38,8 @@ SensorSettings loadSensorSettings(Config& cfg, const std::string& sec, const std
         cfg.getDouble(sec, "outlier_probability", q.outlier_probability, 0, 0.999);
     p.beam_stride = static_cast<std::size_t>(
         cfg.getInt(sec, "beam_stride", static_cast<long>(q.beam_stride), 1, 10000));
+    p.prescore_beam_stride = static_cast<std::size_t>(cfg.getInt(
+        sec, "prescore_beam_stride", static_cast<long>(q.prescore_beam_stride), 1, 10000));
     p.cone_rays = static_cast<int>(cfg.getInt(sec, "cone_rays", q.cone_rays, 1, 64));
     p.trace_margin_sigmas = cfg.getDouble(sec, "trace_margin_sigmas", q.trace_margin_sigmas, 0, 20);
     p.no_return_trace_m = cfg.getDouble(sec, "no_return_trace_m", q.no_return_trace_m, 0, 1e4);
@@ -90,6 +92,9 @@ RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
                     {"multinomial", "systematic", "stratified", "residual"}));
   s.filter.resample_ess_fraction = cfg.getDouble("filter", "resample_ess_fraction", 0.5, 0, 1);
   s.filter.threads = static_cast<std::size_t>(cfg.getInt("filter", "threads", 0, 0, 1024));
+  s.filter.prescore_keep = static_cast<std::size_t>(cfg.getInt(
+      "filter", "prescore_keep", 0, 0, static_cast<long>(s.filter.proposals_per_particle)));
+  s.filter.prescore_per_particle = cfg.getBool("filter", "prescore_per_particle", false);
   s.seed = static_cast<uint64_t>(cfg.getInt("filter", "seed", 1, 0, (1L << 62)));
   loadInitialPose(cfg, "filter", s);
 

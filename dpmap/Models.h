@@ -46,6 +46,12 @@ class SensorModel {
   virtual ~SensorModel() = default;
   /// log p(z | pose, map). Must be thread-safe (const, reads only).
   virtual double logLikelihood(const Pose2& pose, const MapView<Cell>& map) const = 0;
+  /// A cheaper score that ranks poses roughly as logLikelihood does (DP-SLAM 0.1.1's
+  /// pre-scoring, e.g. from a subset of the beams): the filter uses it only to choose which of
+  /// a particle's proposals get the full score (FilterOptions::prescore_keep). Thread-safe.
+  virtual double quickLogLikelihood(const Pose2& pose, const MapView<Cell>& map) const {
+    return logLikelihood(pose, map);
+  }
   /// Writes the observation taken at `pose` into the node's own entries.
   virtual void insert(const Pose2& pose, MapUpdate<Cell>& map) const = 0;
   /// True if insert() only combines deltas into the cells it is given (Cell::applyDelta:

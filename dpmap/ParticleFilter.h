@@ -11,7 +11,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
+#include <limits>
 #include <memory>
+#include <type_traits>
 #include <vector>
 
 namespace dpmap {
@@ -22,6 +25,13 @@ struct FilterOptions {
   double resample_ess_fraction = 0.5;      ///< resample when ESS < fraction * P (1 = always)
   ResamplingScheme resampling = ResamplingScheme::kMultinomial;
   std::size_t threads = 1;  ///< weighting threads (0 = one per core)
+  /// With K > 1: only the best prescore_keep * P of the P * K proposals, ranked by their
+  /// particle's weight times the sensor's quick score, get the full score; the others weigh
+  /// zero (DP-SLAM 0.1.1's pre-scoring; 0 = every proposal gets the full score).
+  std::size_t prescore_keep = 0;
+  /// With prescore_keep: rank each particle's K proposals on their own (the best
+  /// prescore_keep of each) instead of all P * K together.
+  bool prescore_per_particle = false;
 
   void validate() const {
     if (particles == 0) throw InvalidArgument("filter: the number of particles must be >= 1");
@@ -29,6 +39,8 @@ struct FilterOptions {
       throw InvalidArgument("filter: proposals per particle must be >= 1");
     if (!(resample_ess_fraction >= 0 && resample_ess_fraction <= 1))
       throw InvalidArgument("filter: resample_ess_fraction must be in [0, 1]");
+    if (prescore_keep > proposals_per_particle)
+      throw InvalidArgument("filter: prescore_keep must be at most proposals_per_particle");
   }
 };
 
@@ -85,8 +97,14 @@ class ParticleFilter {
         [&](const Pose2&, const Pose2& pose, uint64_t, MapUpdate<Cell>& update) {
           sensor.insert(pose, update);
         },
-        sensor.insertsDeltas(), rng);
+        sensor.insertsDeltas(), rng,
+        [&](const Pose2&, const Pose2& pose, uint64_t, const MapView<Cell>& map) {
+          return sensor.quickLogLikelihood(pose, map);
+        });
   }
+
+  /// For generation() callers without a cheaper score: pre-scoring then ranks by the full one.
+  struct NoPrescore {};
 
   /// The generation itself, for any proposal and observation (hierarchical SLAM's high level
   /// proposes whole segment paths):
@@ -95,9 +113,9 @@ class ParticleFilter {
   ///   insert(from, pose, tag, update) writes the observation into the new node's map;
   /// `from` is the pose of the particle the proposal was drawn from. With `insert_deltas`,
   /// insert is called in parallel with update = a DeltaRecorder (SensorModel::insertsDeltas).
-  template <class Sample, class Score, class Insert>
+  template <class Sample, class Score, class Insert, class Prescore = NoPrescore>
   StepStats generation(Sample&& sample, Score&& score, Insert&& insert, bool insert_deltas,
-                       Rng& rng) {
+                       Rng& rng, Prescore&& prescore = {}) {
     StepStats st;
     ++generation_;
     rng();  // new per-particle streams for this generation
@@ -121,9 +139,14 @@ class ParticleFilter {
     // 2. Weight against each particle's own map: w_t ∝ w_{t-1} p(z_t | x_t, m_{t-1})
     //    (thesis eq. 16-17 for the binary sonar model, DP-SLAM 2.0 eq. for penetration).
     map_.prepareReads();
+    selectProposals(score, prescore);
     pool_.parallelFor(N, [&](std::size_t b, std::size_t e) {
       for (std::size_t j = b; j < e; ++j) {
         const Particle& parent = particles_[j / K];
+        if (!selected_[j]) {
+          log_w_[j] = -std::numeric_limits<double>::infinity();
+          continue;
+        }
         const double ll =
             score(parent.pose, proposals_[j], tags_[j], NodeMapView<Cell>(map_, parent.node));
         if (std::isnan(ll)) throw InvalidArgument("sensor model returned a NaN log-likelihood");
@@ -216,13 +239,53 @@ class ParticleFilter {
     return std::chrono::duration<double>(b - a).count();
   }
 
+  /// Marks in selected_ the proposals that get the full score: all of them, or with
+  /// prescore_keep the best by the quick score (ties: the earlier one).
+  template <class Score, class Prescore>
+  void selectProposals(Score& score, Prescore& prescore) {
+    const std::size_t P = particles_.size(), K = opt_.proposals_per_particle, N = P * K;
+    const std::size_t keep = opt_.prescore_keep;
+    selected_.assign(N, 1);
+    if (keep == 0 || keep >= K) return;
+    quick_.resize(N);
+    pool_.parallelFor(N, [&](std::size_t b, std::size_t e) {
+      for (std::size_t j = b; j < e; ++j) {
+        const Particle& parent = particles_[j / K];
+        const NodeMapView<Cell> view(map_, parent.node);
+        double q;
+        if constexpr (std::is_same_v<std::decay_t<Prescore>, NoPrescore>)
+          q = score(parent.pose, proposals_[j], tags_[j], view);
+        else
+          q = prescore(parent.pose, proposals_[j], tags_[j], view);
+        if (std::isnan(q)) throw InvalidArgument("sensor model returned a NaN quick score");
+        quick_[j] = parent.log_weight + q;
+      }
+    });
+    const auto better = [&](std::size_t a, std::size_t b) { return quick_[a] > quick_[b]; };
+    if (opt_.prescore_per_particle) {
+      rank_.resize(K);
+      for (std::size_t i = 0; i < P; ++i) {
+        for (std::size_t k = 0; k < K; ++k) rank_[k] = i * K + k;
+        std::stable_sort(rank_.begin(), rank_.end(), better);
+        for (std::size_t k = keep; k < K; ++k) selected_[rank_[k]] = 0;
+      }
+    } else {
+      rank_.resize(N);
+      for (std::size_t j = 0; j < N; ++j) rank_[j] = j;
+      std::stable_sort(rank_.begin(), rank_.end(), better);
+      for (std::size_t r = keep * P; r < N; ++r) selected_[rank_[r]] = 0;
+    }
+  }
+
   FilterOptions opt_;
   ThreadPool pool_;
   DPMap<Cell> map_;
   std::vector<Particle> particles_, next_;
   std::vector<Pose2> proposals_;
   std::vector<uint64_t> tags_;
-  std::vector<double> log_w_, w_;
+  std::vector<double> log_w_, w_, quick_;
+  std::vector<uint8_t> selected_;
+  std::vector<std::size_t> rank_;
   std::vector<std::size_t> ancestors_;
   std::vector<NodeId> old_leaves_, leaves_, new_nodes_;
   std::vector<std::vector<DeltaOp<Cell>>> ops_;

@@ -88,6 +88,7 @@ void PenetrationOptions::validate() const {
   require(outlier_probability >= 0 && outlier_probability < 1,
           "outlier_probability must be in [0, 1)");
   require(beam_stride >= 1, "beam_stride must be >= 1");
+  require(prescore_beam_stride >= 1, "prescore_beam_stride must be >= 1");
   require(cone_rays >= 1 && cone_rays <= 64, "cone_rays must be in [1, 64]");
   require(trace_margin_sigmas >= 0 && trace_margin_sigmas <= 20,
           "trace_margin_sigmas must be in [0, 20]");
@@ -134,9 +135,20 @@ double PenetrationModel::beamLikelihood(double wx, double wy, double wc, double 
 
 double PenetrationModel::logLikelihood(const dpmap::Pose2& pose,
                                        const dpmap::MapView<dpmap::PenetrationCell>& map) const {
+  return sumOverBeams(pose, map, o_.beam_stride);
+}
+
+double PenetrationModel::quickLogLikelihood(
+    const dpmap::Pose2& pose, const dpmap::MapView<dpmap::PenetrationCell>& map) const {
+  return sumOverBeams(pose, map, o_.beam_stride * o_.prescore_beam_stride);
+}
+
+double PenetrationModel::sumOverBeams(const dpmap::Pose2& pose,
+                                      const dpmap::MapView<dpmap::PenetrationCell>& map,
+                                      std::size_t stride) const {
   double ll = 0;
   const double pc = std::cos(pose.theta_rad), ps = std::sin(pose.theta_rad);
-  for (std::size_t i = 0; i < scan_.beams.size(); i += o_.beam_stride) {
+  for (std::size_t i = 0; i < scan_.beams.size(); i += stride) {
     const RangeBeam& b = scan_.beams[i];
     if (b.no_return) continue;
     double sum = 0;

@@ -76,14 +76,15 @@ class ThesisBinarySonarModel final : public dpmap::SensorModel<dpmap::BinaryCell
 };
 
 struct PenetrationOptions {
-  double resolution_m = 1.0 / 35;     ///< DP-SLAM 0.1.1: 35 cells per metre
-  double sigma_m = 0.1304;            ///< range noise; DP-SLAM 0.1.1: sigma^2 = 0.017 m^2
-  double unknown_stop_per_m = 1.0;    ///< opacity h/d assumed for cells never observed
-  double outlier_probability = 0.05;  ///< mixture weight of a uniform "random reading"
-  std::size_t beam_stride = 1;        ///< use every n-th beam (decimation)
-  int cone_rays = 1;                  ///< rays traced across a sonar cone (1 = axis only)
-  double trace_margin_sigmas = 3.0;   ///< trace this many sigmas beyond the reading
-  double no_return_trace_m = 8.0;     ///< free space traced for a no-return beam (0 = none)
+  double resolution_m = 1.0 / 35;        ///< DP-SLAM 0.1.1: 35 cells per metre
+  double sigma_m = 0.1304;               ///< range noise; DP-SLAM 0.1.1: sigma^2 = 0.017 m^2
+  double unknown_stop_per_m = 1.0;       ///< opacity h/d assumed for cells never observed
+  double outlier_probability = 0.05;     ///< mixture weight of a uniform "random reading"
+  std::size_t beam_stride = 1;           ///< use every n-th beam (decimation)
+  std::size_t prescore_beam_stride = 8;  ///< the quick score uses every n-th of those beams
+  int cone_rays = 1;                     ///< rays traced across a sonar cone (1 = axis only)
+  double trace_margin_sigmas = 3.0;      ///< trace this many sigmas beyond the reading
+  double no_return_trace_m = 8.0;        ///< free space traced for a no-return beam (0 = none)
   void validate() const;
 };
 
@@ -98,6 +99,9 @@ class PenetrationModel final : public dpmap::SensorModel<dpmap::PenetrationCell>
   PenetrationModel(const PenetrationOptions& o, const RangeScanData& scan);
   double logLikelihood(const dpmap::Pose2& pose,
                        const dpmap::MapView<dpmap::PenetrationCell>& map) const override;
+  /// The same sum over every prescore_beam_stride-th of the beams used.
+  double quickLogLikelihood(const dpmap::Pose2& pose,
+                            const dpmap::MapView<dpmap::PenetrationCell>& map) const override;
   void insert(const dpmap::Pose2& pose,
               dpmap::MapUpdate<dpmap::PenetrationCell>& map) const override;
   bool insertsDeltas() const override { return true; }  // only adds to d and h
@@ -105,6 +109,8 @@ class PenetrationModel final : public dpmap::SensorModel<dpmap::PenetrationCell>
  private:
   double beamLikelihood(double wx, double wy, double wc, double ws, double range,
                         const dpmap::MapView<dpmap::PenetrationCell>& map) const;
+  double sumOverBeams(const dpmap::Pose2& pose, const dpmap::MapView<dpmap::PenetrationCell>& map,
+                      std::size_t stride) const;
   PenetrationOptions o_;
   dpmap::GridGeometry grid_;
   const RangeScanData& scan_;

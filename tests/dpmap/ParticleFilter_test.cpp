@@ -5,7 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <mutex>
+#include <utility>
+#include <vector>
 
 namespace dpmap {
 namespace {
@@ -186,6 +190,135 @@ TEST(ParticleFilter, RecordedDeltasWriteExactlyWhatDirectWritesDo) {
     }
   });
   EXPECT_GT(compared, 1000u);
+}
+
+// Pre-scoring (DP-SLAM 0.1.1): with K proposals per particle and prescore_keep = k, only the
+// best k * P proposals by the quick score (or the best k of each particle's K) get the full
+// score; the rest weigh zero.
+struct ScoredCalls {
+  struct Quick {
+    uint64_t tag;
+    double from_x, x;  // the parent's x (identifies it here) and the proposal's
+  };
+  std::mutex mu;
+  std::vector<Quick> quick;
+  std::vector<uint64_t> full;  // tags that got the full score
+};
+
+StepStats prescoredStep(ParticleFilter<BinaryCell>& pf, ScoredCalls& calls, Rng& rng) {
+  return pf.generation(
+      [](const Pose2& from, Rng& r, uint64_t& tag) {
+        tag = r();
+        return Pose2{from.x_m + r.uniform(), from.y_m, from.theta_rad};
+      },
+      [&](const Pose2&, const Pose2&, uint64_t tag, const MapView<BinaryCell>&) {
+        std::lock_guard<std::mutex> lock(calls.mu);
+        calls.full.push_back(tag);
+        return 0.0;  // every fully scored proposal is as likely as any other
+      },
+      [](const Pose2&, const Pose2&, uint64_t, MapUpdate<BinaryCell>&) {}, false, rng,
+      [&](const Pose2& from, const Pose2& pose, uint64_t tag, const MapView<BinaryCell>&) {
+        std::lock_guard<std::mutex> lock(calls.mu);
+        calls.quick.push_back({tag, from.x_m, pose.x_m});
+        return pose.x_m;  // the quick score prefers larger x
+      });
+}
+
+// The tags of the `keep` largest x among `q`.
+std::vector<uint64_t> bestTags(std::vector<ScoredCalls::Quick> q, std::size_t keep) {
+  std::sort(q.begin(), q.end(), [](const auto& a, const auto& b) { return a.x > b.x; });
+  std::vector<uint64_t> tags;
+  for (std::size_t k = 0; k < keep && k < q.size(); ++k) tags.push_back(q[k].tag);
+  std::sort(tags.begin(), tags.end());
+  return tags;
+}
+
+TEST(ParticleFilter, PrescoringFullyScoresOnlyTheBestProposals) {
+  for (const bool per_particle : {false, true}) {
+    FilterOptions opt;
+    opt.particles = 4;
+    opt.proposals_per_particle = 6;
+    opt.prescore_keep = 2;
+    opt.prescore_per_particle = per_particle;
+    opt.threads = 3;
+    ParticleFilter<BinaryCell> pf(opt, {0, 0, 0});
+    Rng rng(4);
+    std::size_t single_parents_checked = 0;
+    for (int t = 0; t < 20; ++t) {
+      ScoredCalls calls;
+      prescoredStep(pf, calls, rng);  // K > 1 resamples every step: the weights stay equal
+      ASSERT_EQ(calls.quick.size(), 24u);
+      ASSERT_EQ(calls.full.size(), 8u);
+      std::sort(calls.full.begin(), calls.full.end());
+      if (!per_particle) {
+        EXPECT_EQ(calls.full, bestTags(calls.quick, 8)) << "step " << t;
+        continue;
+      }
+      // Each parent's two best, and nothing else. Parents are told apart by their x; two
+      // particles resampled from one proposal share it (a group of m parents, 6m proposals):
+      // then only the count 2m is checked.
+      std::vector<uint64_t> expected;
+      std::vector<double> parents;
+      for (const auto& q : calls.quick)
+        if (std::find(parents.begin(), parents.end(), q.from_x) == parents.end())
+          parents.push_back(q.from_x);
+      for (double px : parents) {
+        std::vector<ScoredCalls::Quick> mine;
+        for (const auto& q : calls.quick)
+          if (q.from_x == px) mine.push_back(q);
+        const std::size_t m = mine.size() / 6;
+        ASSERT_EQ(mine.size(), 6 * m);
+        std::size_t chosen = 0;
+        for (const auto& q : mine)
+          chosen += std::binary_search(calls.full.begin(), calls.full.end(), q.tag) ? 1 : 0;
+        EXPECT_EQ(chosen, 2 * m) << "step " << t;
+        if (m == 1) {
+          for (uint64_t tag : bestTags(mine, 2)) expected.push_back(tag);
+          ++single_parents_checked;
+        } else {
+          for (const auto& q : mine)
+            if (std::binary_search(calls.full.begin(), calls.full.end(), q.tag))
+              expected.push_back(q.tag);
+        }
+      }
+      std::sort(expected.begin(), expected.end());
+      EXPECT_EQ(calls.full, expected) << "step " << t;
+    }
+    if (per_particle) {
+      EXPECT_GT(single_parents_checked, 30u);
+    }
+  }
+}
+
+TEST(ParticleFilter, PrescoringCountsAndThreadInvariance) {
+  const auto go = [](std::size_t threads) {
+    FilterOptions opt;
+    opt.particles = 12;
+    opt.proposals_per_particle = 5;
+    opt.prescore_keep = 2;
+    opt.threads = threads;
+    opt.resampling = ResamplingScheme::kSystematic;
+    ParticleFilter<BinaryCell> pf(opt, {0, 0, 0});
+    Rng rng(17);
+    for (int t = 0; t < 10; ++t) {
+      ScoredCalls calls;
+      prescoredStep(pf, calls, rng);
+      EXPECT_EQ(calls.quick.size(), 60u);
+      EXPECT_EQ(calls.full.size(), 24u);
+    }
+    return pf.particles();
+  };
+  const auto one = go(1);
+  EXPECT_TRUE(samePoses(one, go(2)));
+  EXPECT_TRUE(samePoses(one, go(5)));
+}
+
+TEST(ParticleFilter, PrescoreKeepMustNotExceedTheProposals) {
+  FilterOptions opt;
+  opt.particles = 3;
+  opt.proposals_per_particle = 2;
+  opt.prescore_keep = 3;
+  EXPECT_THROW(ParticleFilter<BinaryCell>(opt, {0, 0, 0}), InvalidArgument);
 }
 
 TEST(ParticleFilter, RejectsBadArguments) {
