@@ -120,6 +120,9 @@ RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
       static_cast<std::size_t>(cfg.getInt("hierarchy", "proposals_per_particle", 1, 1, 1000));
   s.high_filter.resample_ess_fraction =
       cfg.getDouble("hierarchy", "resample_ess_fraction", s.filter.resample_ess_fraction, 0, 1);
+  // Pre-scoring is the low level's ([filter]): the high level has no quick score of a segment.
+  s.high_filter.prescore_keep = 0;
+  s.high_filter.prescore_per_particle = false;
   s.high_sensor_opts = loadSensorSettings(cfg, "high_sensor", s.sensor_model, s.sensor_opts);
 
   s.out_dir = cfg.getString("output", "dir", "out/" + fs::path(config_path).stem().string());

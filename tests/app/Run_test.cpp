@@ -324,6 +324,35 @@ TEST(Run, HierarchicalSameSeedSameResultForAnyThreadCount) {
   for (const auto& d : {a, b}) fs::remove_all(d);
 }
 
+TEST(Run, PrescoringRunsFlatAndInTheHierarchicalLowLevel) {
+  // [filter] prescore_keep applies to the flat filter and to the low level; the high level
+  // keeps its own proposals_per_particle without it.
+  for (const char* mode : {"flat", "hierarchical"}) {
+    const fs::path out = tempDir(std::string("prescore_") + mode);
+    const Result r = run(kOffice + " --set filter.mode=" + mode +
+                             " --set input.max_steps=60 --set filter.particles=6"
+                             " --set hierarchy.particles=6 --set hierarchy.segment_steps=20"
+                             " --set filter.proposals_per_particle=4 --set filter.prescore_keep=2"
+                             " --set output.progress=off --out " +
+                             out.string(),
+                         out);
+    ASSERT_EQ(r.code, 0) << mode << ": " << r.err;
+    EXPECT_EQ(dpslam::readTum((out / "trajectory.tum").string()).size(), 60u) << mode;
+    EXPECT_NE(slurp(out / "summary.json").find("\"prescore_keep\": 2"), std::string::npos);
+    fs::remove_all(out);
+  }
+  // More kept than drawn is refused, naming the key.
+  const fs::path bad = tempDir("prescore_bad");
+  const Result r = run(kOffice +
+                           " --set filter.proposals_per_particle=2 --set filter.prescore_keep=3"
+                           " --set output.progress=off --out " +
+                           bad.string(),
+                       bad);
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("[filter] prescore_keep"), std::string::npos) << r.err;
+  fs::remove_all(bad);
+}
+
 TEST(RunSlow, Loop5HierarchicalRunsToTheEnd) {
   const fs::path out = tempDir("loop5_hier");
   const Result r = run(kSource +
