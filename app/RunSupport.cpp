@@ -12,6 +12,10 @@ namespace dpslam {
 namespace fs = std::filesystem;
 
 namespace {
+dpmap::FilterOptions::Selection parseSelection(const std::string& name) {
+  return name == "per_particle" ? dpmap::FilterOptions::Selection::kPerParticle
+                                : dpmap::FilterOptions::Selection::kPool;
+}
 std::string relativeTo(const std::string& config_path, const std::string& p) {
   if (p.empty() || fs::path(p).is_absolute()) return p;
   return (fs::path(config_path).parent_path() / p).lexically_normal().string();
@@ -95,6 +99,8 @@ RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
   s.filter.prescore_keep = static_cast<std::size_t>(cfg.getInt(
       "filter", "prescore_keep", 0, 0, static_cast<long>(s.filter.proposals_per_particle)));
   s.filter.prescore_per_particle = cfg.getBool("filter", "prescore_per_particle", false);
+  s.filter.selection = parseSelection(
+      cfg.getChoice("filter", "proposal_selection", "pool", {"pool", "per_particle"}));
   s.seed = static_cast<uint64_t>(cfg.getInt("filter", "seed", 1, 0, (1L << 62)));
   loadInitialPose(cfg, "filter", s);
 
@@ -120,6 +126,10 @@ RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
       static_cast<std::size_t>(cfg.getInt("hierarchy", "proposals_per_particle", 1, 1, 1000));
   s.high_filter.resample_ess_fraction =
       cfg.getDouble("hierarchy", "resample_ess_fraction", s.filter.resample_ess_fraction, 0, 1);
+  s.high_filter.selection = parseSelection(cfg.getChoice(
+      "hierarchy", "proposal_selection",
+      s.filter.selection == dpmap::FilterOptions::Selection::kPool ? "pool" : "per_particle",
+      {"pool", "per_particle"}));
   // Pre-scoring is the low level's ([filter]): the high level has no quick score of a segment.
   s.high_filter.prescore_keep = 0;
   s.high_filter.prescore_per_particle = false;

@@ -32,6 +32,12 @@ struct FilterOptions {
   /// With prescore_keep: rank each particle's K proposals on their own (the best
   /// prescore_keep of each) instead of all P * K together.
   bool prescore_per_particle = false;
+  /// With K > 1, how the P survivors are drawn from the P * K proposals:
+  ///  - kPool: P of all P * K by weight, at every step (DP-SLAM 0.1.1);
+  ///  - kPerParticle: each particle keeps one of its own K, drawn by likelihood, and its weight
+  ///    is multiplied by their mean likelihood (a sampled approximation of the optimal
+  ///    proposal); particles are then resampled only when the ESS says so, as with K = 1.
+  enum class Selection { kPool, kPerParticle } selection = Selection::kPool;
 
   void validate() const {
     if (particles == 0) throw InvalidArgument("filter: the number of particles must be >= 1");
@@ -157,18 +163,29 @@ class ParticleFilter {
     st.weight_s = seconds(t1, t2);
 
     // 3. Normalise in log space; 4. resample when the effective sample size is low (§4.3).
-    normalizeLogWeights(log_w_, w_);
-    st.ess = effectiveSampleSize(w_);
-    const std::size_t best =
-        static_cast<std::size_t>(std::max_element(log_w_.begin(), log_w_.end()) - log_w_.begin());
-    st.best_log_likelihood = log_w_[best];
-    st.resampled = K > 1 || st.ess < opt_.resample_ess_fraction * static_cast<double>(P);
-    if (st.resampled) {
-      ancestors_ = resample(opt_.resampling, w_, rng, P);  // P of the N = P*K proposals
+    //    The candidates are the P * K proposals, or with per-particle selection one per
+    //    particle (then the K proposals' mean likelihood is the particle's).
+    const bool per_particle = K > 1 && opt_.selection == FilterOptions::Selection::kPerParticle;
+    if (per_particle) {
+      selectPerParticle(rng);
     } else {
-      ancestors_.resize(P);
-      for (std::size_t i = 0; i < P; ++i) ancestors_[i] = i;
+      candidates_.resize(N);
+      for (std::size_t j = 0; j < N; ++j) candidates_[j] = j;
+      cand_log_w_ = log_w_;
     }
+    normalizeLogWeights(cand_log_w_, w_);
+    st.ess = effectiveSampleSize(w_);
+    st.best_log_likelihood = *std::max_element(cand_log_w_.begin(), cand_log_w_.end());
+    st.resampled = (K > 1 && !per_particle) ||
+                   st.ess < opt_.resample_ess_fraction * static_cast<double>(P);
+    if (st.resampled) {
+      picks_ = resample(opt_.resampling, w_, rng, P);  // P of the candidates
+    } else {
+      picks_.resize(P);
+      for (std::size_t i = 0; i < P; ++i) picks_[i] = i;
+    }
+    ancestors_.resize(P);
+    for (std::size_t i = 0; i < P; ++i) ancestors_[i] = candidates_[picks_[i]];
     auto t3 = Clock::now();
     st.resample_s = seconds(t2, t3);
 
@@ -181,11 +198,11 @@ class ParticleFilter {
     const double uniform = -std::log(static_cast<double>(P));
     for (std::size_t i = 0; i < P; ++i) {
       const std::size_t j = ancestors_[i];
-      const double lw = st.resampled ? uniform : std::log(w_[j]);
+      const double lw = st.resampled ? uniform : std::log(w_[picks_[i]]);
       const NodeId node =
           map_.tree().addChild(particles_[j / K].node, proposals_[j], lw, generation_, tags_[j]);
       next_[i] = {proposals_[j], lw, node};
-      if (w_[j] > w_[ancestors_[best_]]) best_ = i;  // the best surviving proposal
+      if (w_[picks_[i]] > w_[picks_[best_]]) best_ = i;  // the best surviving candidate
     }
     if (insert_deltas) {
       ops_.resize(P);
@@ -277,16 +294,48 @@ class ParticleFilter {
     }
   }
 
+  /// Per-particle selection: particle i's candidate is one of its K proposals, drawn in
+  /// proportion to their weights from stream N + i of this generation, and its log weight is
+  /// the log of their mean over the fully scored ones (-inf when none is).
+  void selectPerParticle(const Rng& rng) {
+    const std::size_t P = particles_.size(), K = opt_.proposals_per_particle, N = P * K;
+    candidates_.resize(P);
+    cand_log_w_.resize(P);
+    for (std::size_t i = 0; i < P; ++i) {
+      const double* lw = &log_w_[i * K];
+      const double top = *std::max_element(lw, lw + K);
+      std::size_t scored = 0;
+      for (std::size_t k = 0; k < K; ++k) scored += selected_[i * K + k];
+      if (top == -std::numeric_limits<double>::infinity()) {
+        candidates_[i] = i * K;
+        cand_log_w_[i] = top;
+        continue;
+      }
+      double sum = 0;
+      for (std::size_t k = 0; k < K; ++k) sum += std::exp(lw[k] - top);
+      Rng r = rng.fork(N + i);
+      double u = r.uniform() * sum;
+      std::size_t k = 0;
+      for (; k + 1 < K; ++k) {
+        u -= std::exp(lw[k] - top);
+        if (u < 0) break;
+      }
+      while (lw[k] == -std::numeric_limits<double>::infinity()) --k;  // u rounded past the end
+      candidates_[i] = i * K + k;
+      cand_log_w_[i] = top + std::log(sum / static_cast<double>(scored));
+    }
+  }
+
   FilterOptions opt_;
   ThreadPool pool_;
   DPMap<Cell> map_;
   std::vector<Particle> particles_, next_;
   std::vector<Pose2> proposals_;
   std::vector<uint64_t> tags_;
-  std::vector<double> log_w_, w_, quick_;
+  std::vector<double> log_w_, cand_log_w_, w_, quick_;
   std::vector<uint8_t> selected_;
   std::vector<std::size_t> rank_;
-  std::vector<std::size_t> ancestors_;
+  std::vector<std::size_t> candidates_, picks_, ancestors_;
   std::vector<NodeId> old_leaves_, leaves_, new_nodes_;
   std::vector<std::vector<DeltaOp<Cell>>> ops_;
   std::size_t best_ = 0;

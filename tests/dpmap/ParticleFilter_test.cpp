@@ -58,12 +58,14 @@ struct RunResult {
 };
 
 RunResult run(std::size_t P, std::size_t threads, uint64_t seed, ResamplingScheme scheme,
-              std::size_t K = 1) {
+              std::size_t K = 1,
+              FilterOptions::Selection selection = FilterOptions::Selection::kPool) {
   FilterOptions opt;
   opt.particles = P;
   opt.threads = threads;
   opt.resampling = scheme;
   opt.proposals_per_particle = K;
+  opt.selection = selection;
   ParticleFilter<BinaryCell> pf(opt, {0, 0, 0});
   NoisyOdometry motion(0.2);
   Rng rng(seed);
@@ -311,6 +313,137 @@ TEST(ParticleFilter, PrescoringCountsAndThreadInvariance) {
   const auto one = go(1);
   EXPECT_TRUE(samePoses(one, go(2)));
   EXPECT_TRUE(samePoses(one, go(5)));
+}
+
+TEST(ParticleFilter, PerParticleSelectionTracksAndIsThreadInvariant) {
+  const auto per = FilterOptions::Selection::kPerParticle;
+  const auto one = run(30, 1, 8, ResamplingScheme::kSystematic, 5, per);
+  double mean = 0;
+  for (const auto& p : one.particles) mean += p.pose.x_m / one.particles.size();
+  EXPECT_NEAR(mean, 6.0, 0.05);
+  for (std::size_t threads : {2u, 3u})
+    EXPECT_TRUE(
+        samePoses(one.particles, run(30, threads, 8, ResamplingScheme::kSystematic, 5, per).particles))
+        << threads << " threads";
+  // Not the pool's answer: the per-particle draws and weights differ.
+  EXPECT_FALSE(samePoses(one.particles, run(30, 1, 8, ResamplingScheme::kSystematic, 5).particles));
+}
+
+// Per-particle selection without resampling: every particle extends its own path by one of its
+// own K proposals, and its new weight is its old one times the mean likelihood of its fully
+// scored proposals (normalised over the particles). With pre-scoring per particle only the
+// best prescore_keep of each particle's K are scored; the mean is over those. With pre-scoring
+// over all P * K, a particle has from 0 to K scored proposals (none: weight zero).
+TEST(ParticleFilter, PerParticleSelectionKeepsLineagesAndWeighsByTheMeanLikelihood) {
+  for (const auto& [keep, prescore_per_particle] :
+       {std::pair<std::size_t, bool>{0, true}, {2, true}, {2, false}}) {
+    const std::size_t P = 5, K = 4;
+    FilterOptions opt;
+    opt.particles = P;
+    opt.proposals_per_particle = K;
+    opt.selection = FilterOptions::Selection::kPerParticle;
+    opt.resample_ess_fraction = 0;  // never resample
+    opt.prescore_keep = keep;
+    opt.prescore_per_particle = prescore_per_particle;
+    opt.threads = 1;  // proposals are sampled in order: the counter below is the index j
+    ParticleFilter<BinaryCell> pf(opt, {0, 0, 0});
+    Rng rng(17);
+    std::vector<std::vector<PathPoint>> before(P);
+    std::size_t unequal_counts = 0;
+    for (int t = 0; t < 15; ++t) {
+      for (std::size_t i = 0; i < P; ++i) before[i] = pf.path(i);
+      std::vector<double> prev_lw(P);
+      for (std::size_t i = 0; i < P; ++i) prev_lw[i] = pf.particles()[i].log_weight;
+      uint64_t counter = 0;
+      std::mutex mu;
+      std::vector<std::pair<uint64_t, double>> scored;  // (j, log-likelihood)
+      pf.generation(
+          [&](const Pose2& from, Rng& r, uint64_t& tag) {
+            tag = counter++;
+            return Pose2{from.x_m + r.uniform(), from.y_m + r.uniform(), from.theta_rad};
+          },
+          [&](const Pose2&, const Pose2& pose, uint64_t tag, const MapView<BinaryCell>&) {
+            const double ll = -3.0 * pose.x_m + std::sin(static_cast<double>(tag));
+            std::lock_guard<std::mutex> lock(mu);
+            scored.emplace_back(tag, ll);
+            return ll;
+          },
+          [](const Pose2&, const Pose2&, uint64_t, MapUpdate<BinaryCell>&) {}, false, rng,
+          [](const Pose2&, const Pose2& pose, uint64_t, const MapView<BinaryCell>&) {
+            return pose.y_m;
+          });
+      ASSERT_EQ(scored.size(), keep == 0 ? P * K : P * keep);
+      std::vector<double> expected(P);
+      for (std::size_t i = 0; i < P; ++i) {
+        double sum = 0;
+        std::size_t n = 0;
+        for (const auto& [j, ll] : scored)
+          if (j / K == i) {
+            sum += std::exp(ll);
+            ++n;
+          }
+        if (prescore_per_particle) {
+          ASSERT_EQ(n, keep == 0 ? K : keep);
+        }
+        expected[i] = n == 0 ? -std::numeric_limits<double>::infinity()
+                             : prev_lw[i] + std::log(sum / static_cast<double>(n));
+        unequal_counts += n != (keep == 0 ? K : keep) ? 1 : 0;
+      }
+      double norm = -std::numeric_limits<double>::infinity();
+      for (double e : expected) norm = std::max(norm, e);
+      double z = 0;
+      for (double e : expected) z += std::exp(e - norm);
+      for (std::size_t i = 0; i < P; ++i) {
+        const std::vector<PathPoint> now = pf.path(i);
+        ASSERT_EQ(now.size(), before[i].size() + 1);
+        for (std::size_t g = 0; g < before[i].size(); ++g) {
+          EXPECT_EQ(now[g].generation, before[i][g].generation);
+          EXPECT_EQ(now[g].pose.x_m, before[i][g].pose.x_m);
+        }
+        const uint64_t j = now.back().tag;
+        EXPECT_EQ(j / K, i) << "step " << t << ": particle " << i << " took another's proposal";
+        if (expected[i] == -std::numeric_limits<double>::infinity()) {
+          EXPECT_EQ(pf.particles()[i].log_weight, expected[i]);
+          continue;
+        }
+        EXPECT_TRUE(std::any_of(scored.begin(), scored.end(),
+                                [&](const auto& s) { return s.first == j; }))
+            << "an unscored proposal was kept";
+        EXPECT_NEAR(pf.particles()[i].log_weight, expected[i] - norm - std::log(z), 1e-9);
+      }
+    }
+    if (!prescore_per_particle) {
+      EXPECT_GT(unequal_counts, 10u);  // the mean, not the sum, is what was checked
+    }
+  }
+}
+
+// Each particle's choice among its K follows their likelihoods (one particle, 4000 steps).
+TEST(ParticleFilter, PerParticleSelectionDrawsByLikelihood) {
+  FilterOptions opt;
+  opt.particles = 1;
+  opt.proposals_per_particle = 4;
+  opt.selection = FilterOptions::Selection::kPerParticle;
+  opt.threads = 1;
+  ParticleFilter<BinaryCell> pf(opt, {0, 0, 0});
+  Rng rng(3);
+  std::vector<int> chosen(4, 0);
+  const int steps = 4000;
+  for (int t = 0; t < steps; ++t) {
+    uint64_t counter = 0;
+    pf.generation(
+        [&](const Pose2& from, Rng&, uint64_t& tag) {
+          tag = counter++;
+          return from;
+        },
+        [](const Pose2&, const Pose2&, uint64_t tag, const MapView<BinaryCell>&) {
+          return std::log(0.1 * static_cast<double>(tag + 1));  // 0.1, 0.2, 0.3, 0.4
+        },
+        [](const Pose2&, const Pose2&, uint64_t, MapUpdate<BinaryCell>&) {}, false, rng);
+    ++chosen.at(pf.path(0).back().tag);
+  }
+  for (int k = 0; k < 4; ++k)  // binomial std <= 0.008
+    EXPECT_NEAR(chosen[k] / static_cast<double>(steps), 0.1 * (k + 1), 0.03) << "proposal " << k;
 }
 
 TEST(ParticleFilter, PrescoreKeepMustNotExceedTheProposals) {
