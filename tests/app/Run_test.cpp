@@ -284,10 +284,11 @@ TEST(RunSlow, DefaultConfigOnTheTrackBeatsDeadReckoning) {
 }
 
 TEST(RunSlow, MrptMalagaRawlogWithScanMatchingEndsNearMrptsReference) {
-  // config/mrpt-malaga.ini as shipped (225 frames, 50 particles, scan-matched odometry).
-  // MRPT's RBPF test expects the final pose near (3.45, -18.04, -86.5 deg) and allows 1 m.
-  // Measured (seed 1): 1.155 m and 0.5 deg from it; without scan matching 2.27 m and 9.2 deg;
-  // the wheel odometry ends 8.8 m away. Asserted: the gain from scan matching.
+  // config/mrpt-malaga.ini as shipped (225 frames, 50 particles x 10 proposals with per-particle
+  // pre-scoring, scan-matched odometry). MRPT's RBPF test expects the final pose near
+  // (3.45, -18.04, -86.5 deg) and allows 1 m. Measured (seed 1): 0.797 m and 0.7 deg from it
+  // (seeds 2-4: 0.634, 0.713, 0.823 m); one proposal per particle 1.155 m; without scan
+  // matching 2.27 m and 9.2 deg; the wheel odometry ends 8.8 m away.
   const fs::path out = tempDir("malaga");
   const Result r =
       run(kSource + "/config/mrpt-malaga.ini --set output.progress=off --out " + out.string(), out);
@@ -299,7 +300,7 @@ TEST(RunSlow, MrptMalagaRawlogWithScanMatchingEndsNearMrptsReference) {
   const double dyaw = std::abs(dpmap::wrapAngle(last.theta_rad + 86.5 * M_PI / 180));
   std::printf("malaga final pose (%.2f, %.2f, %.1f deg): %.3f m, %.2f deg from MRPT's reference\n",
               last.x_m, last.y_m, last.theta_rad * 180 / M_PI, d, dyaw * 180 / M_PI);
-  EXPECT_LT(d, 1.5);
+  EXPECT_LT(d, 1.0);
   EXPECT_LT(dyaw, 3 * M_PI / 180);
   EXPECT_NE(slurp(out / "summary.json").find("\"scan_matching\""), std::string::npos);
   fs::remove_all(out);
