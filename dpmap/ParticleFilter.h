@@ -176,8 +176,8 @@ class ParticleFilter {
     normalizeLogWeights(cand_log_w_, w_);
     st.ess = effectiveSampleSize(w_);
     st.best_log_likelihood = *std::max_element(cand_log_w_.begin(), cand_log_w_.end());
-    st.resampled = (K > 1 && !per_particle) ||
-                   st.ess < opt_.resample_ess_fraction * static_cast<double>(P);
+    st.resampled =
+        (K > 1 && !per_particle) || st.ess < opt_.resample_ess_fraction * static_cast<double>(P);
     if (st.resampled) {
       picks_ = resample(opt_.resampling, w_, rng, P);  // P of the candidates
     } else {

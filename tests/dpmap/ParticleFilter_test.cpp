@@ -322,8 +322,8 @@ TEST(ParticleFilter, PerParticleSelectionTracksAndIsThreadInvariant) {
   for (const auto& p : one.particles) mean += p.pose.x_m / one.particles.size();
   EXPECT_NEAR(mean, 6.0, 0.05);
   for (std::size_t threads : {2u, 3u})
-    EXPECT_TRUE(
-        samePoses(one.particles, run(30, threads, 8, ResamplingScheme::kSystematic, 5, per).particles))
+    EXPECT_TRUE(samePoses(one.particles,
+                          run(30, threads, 8, ResamplingScheme::kSystematic, 5, per).particles))
         << threads << " threads";
   // Not the pool's answer: the per-particle draws and weights differ.
   EXPECT_FALSE(samePoses(one.particles, run(30, 1, 8, ResamplingScheme::kSystematic, 5).particles));
@@ -406,9 +406,9 @@ TEST(ParticleFilter, PerParticleSelectionKeepsLineagesAndWeighsByTheMeanLikeliho
           EXPECT_EQ(pf.particles()[i].log_weight, expected[i]);
           continue;
         }
-        EXPECT_TRUE(std::any_of(scored.begin(), scored.end(),
-                                [&](const auto& s) { return s.first == j; }))
-            << "an unscored proposal was kept";
+        EXPECT_TRUE(std::any_of(scored.begin(), scored.end(), [&](const auto& s) {
+          return s.first == j;
+        })) << "an unscored proposal was kept";
         EXPECT_NEAR(pf.particles()[i].log_weight, expected[i] - norm - std::log(z), 1e-9);
       }
     }
