@@ -160,9 +160,7 @@ void writeOutputs(const RunSettings& s, const Log& log, const RunOutput& r, int 
   summary.set("particles", s.filter.particles);
   summary.set("proposals_per_particle", s.filter.proposals_per_particle);
   summary.set("prescore_keep", s.filter.prescore_keep);
-  summary.set("proposal_selection", s.filter.selection == dpmap::FilterOptions::Selection::kPool
-                                        ? "pool"
-                                        : "per_particle");
+  summary.set("proposal_selection", selectionName(s.filter.selection));
   summary.set("sensor_model", s.sensor_model);
   summary.set("sensor", s.sensor);
   summary.set("resolution_m", s.sensor_opts.resolution_m);

@@ -248,6 +248,8 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
   out.summary.set("segments", done_segments);
   out.summary.set("segment_steps", L);
   out.summary.set("high_level_particles", s.high_filter.particles);
+  out.summary.set("high_level_proposals_per_particle", s.high_filter.proposals_per_particle);
+  out.summary.set("high_level_proposal_selection", selectionName(s.high_filter.selection));
   out.summary.set("high_level_resampling_steps", high_resampled);
   return out;
 }

@@ -11,6 +11,10 @@
 namespace dpslam {
 namespace fs = std::filesystem;
 
+const char* selectionName(dpmap::FilterOptions::Selection s) {
+  return s == dpmap::FilterOptions::Selection::kPool ? "pool" : "per_particle";
+}
+
 namespace {
 dpmap::FilterOptions::Selection parseSelection(const std::string& name) {
   return name == "per_particle" ? dpmap::FilterOptions::Selection::kPerParticle

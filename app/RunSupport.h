@@ -75,6 +75,8 @@ void loadInitialPose(Config& cfg, const std::string& section, RunSettings& s);
 /// Reads [input], [filter], [sensor], [hierarchy], [high_sensor], [output] and [limits] (not
 /// [motion]); errors name the key.
 RunSettings loadRunSettings(Config& cfg, const std::string& config_path);
+/// The config's name of a proposal selection ([filter] proposal_selection).
+const char* selectionName(dpmap::FilterOptions::Selection s);
 
 /// Everything `dpslam run` checks in a config before reading the log: the settings, the
 /// motion model ([motion]), no unknown key, and that the settings build a filter and sensor

@@ -354,6 +354,42 @@ TEST(Run, PrescoringRunsFlatAndInTheHierarchicalLowLevel) {
   fs::remove_all(bad);
 }
 
+TEST(Run, PerParticleSelectionRunsFlatAndAtBothLevels) {
+  // [filter] proposal_selection is the flat filter's and the low level's; [hierarchy]
+  // proposal_selection (defaulting to [filter]'s) the high level's. summary.json says which.
+  for (const char* mode : {"flat", "hierarchical"}) {
+    const fs::path out = tempDir(std::string("selection_") + mode);
+    const Result r = run(kOffice + " --set filter.mode=" + mode +
+                             " --set input.max_steps=60 --set filter.particles=6"
+                             " --set hierarchy.particles=5 --set hierarchy.segment_steps=20"
+                             " --set filter.proposals_per_particle=3"
+                             " --set filter.proposal_selection=per_particle"
+                             " --set hierarchy.proposals_per_particle=2"
+                             " --set output.progress=off --out " +
+                             out.string(),
+                         out);
+    ASSERT_EQ(r.code, 0) << mode << ": " << r.err;
+    EXPECT_EQ(dpslam::readTum((out / "trajectory.tum").string()).size(), 60u) << mode;
+    const std::string summary = slurp(out / "summary.json");
+    EXPECT_NE(summary.find("\"proposal_selection\": \"per_particle\""), std::string::npos);
+    if (std::string(mode) == "hierarchical") {
+      EXPECT_NE(summary.find("\"high_level_proposal_selection\": \"per_particle\""),
+                std::string::npos)
+          << summary;
+      EXPECT_NE(summary.find("\"high_level_proposals_per_particle\": 2"), std::string::npos);
+    }
+    fs::remove_all(out);
+  }
+  const fs::path bad = tempDir("selection_bad");
+  const Result r = run(kOffice + " --set hierarchy.proposal_selection=best" +
+                           " --set output.progress=off --out " + bad.string(),
+                       bad);
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("[hierarchy] proposal_selection"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(bad / "trajectory.tum"));
+  fs::remove_all(bad);
+}
+
 TEST(RunSlow, Loop5HierarchicalRunsToTheEnd) {
   const fs::path out = tempDir("loop5_hier");
   const Result r = run(kSource +
