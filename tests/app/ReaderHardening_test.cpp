@@ -108,6 +108,27 @@ TEST_F(ReaderHardening, CarmenReadingBeyondFloatIsAnErrorNotInfinity) {
   EXPECT_FALSE(log.steps[0].laser.valid[1]);
 }
 
+TEST_F(ReaderHardening, ReadingsAreValidOrNotAsStoredInFloat) {
+  // Found by fuzz_carmen (regressions/carmen/reading-1e-98-rounds-to-zero): 7.8e-98 is > 0 as
+  // a double, so it was flagged valid, but it is stored as the float 0. Likewise a reading just
+  // short of the maximum range rounds up to it. Both are no-returns; the DP-SLAM log reader had
+  // the same code.
+  const auto tiny = dpslam::readLog(write("tiny.clf", flaser("7.8e-98")), "carmen", {});
+  EXPECT_EQ(tiny.steps[0].laser.ranges_m[1], 0.0f);
+  EXPECT_FALSE(tiny.steps[0].laser.valid[1]);
+  EXPECT_EQ(tiny.stats.max_range_readings, 1u);
+  LogReadOptions at_81_91;
+  at_81_91.laser_max_range_m = 81.91;  // 81.909999999 < 81.91, but as a float it is 81.91f > 81.91
+  const auto near = dpslam::readLog(write("near.clf", flaser("81.909999999")), "carmen", at_81_91);
+  EXPECT_GE(static_cast<double>(near.steps[0].laser.ranges_m[1]), 81.91);
+  EXPECT_FALSE(near.steps[0].laser.valid[1]);
+  const std::string d = write("tiny.log", "Odometry 0 0 0\nLaser 3 1.0 7.8e-98 3.0\n");
+  const auto dl = dpslam::readLog(d, "dpslam", {});
+  EXPECT_EQ(dl.steps[0].laser.ranges_m[1], 0.0f);
+  EXPECT_FALSE(dl.steps[0].laser.valid[1]);
+  EXPECT_TRUE(dl.steps[0].laser.valid[0]);
+}
+
 TEST_F(ReaderHardening, LinesOfCarriageReturnsAreBlankLines) {
   // Found by fuzz_dpslam_log (UBSan: reference binding to null pointer): a line of '\r' passed
   // the blank-line test, splitFields returned no field, and f[0] read past an empty vector.
