@@ -132,11 +132,11 @@ class CarmenParser {
       if (r > std::numeric_limits<float>::max())
         fail(std::string(f[0]) + ": reading " + std::to_string(k) + " is absurdly large: '" +
              std::string(f[i + k]) + "'");
-      // Valid or not as stored: a tiny reading may round to 0, one just short of the maximum
-      // range up to it.
+      // Valid both as read and as stored in float: a tiny reading rounds to 0, one just below
+      // the maximum range may round up to it, one at it (8.183) may round down below it.
       scan.ranges_m[k] = static_cast<float>(r);
       const double stored = scan.ranges_m[k];
-      const bool ok = stored > 0 && stored < scan.max_range_m;
+      const bool ok = r > 0 && r < scan.max_range_m && stored > 0 && stored < scan.max_range_m;
       scan.valid[k] = ok;
       if (!ok) ++stats_.max_range_readings;
     }

@@ -75,11 +75,11 @@ Log readDpslamLog(const std::string& path, const LogReadOptions& options) {
         if (r > std::numeric_limits<float>::max())
           fail("Laser reading " + std::to_string(i) +
                " is absurdly large: " + std::string(f[i + 2]));
-        // Valid or not as stored: a tiny reading may round to 0, one just short of the
-        // maximum range up to it.
+        // Valid both as read and as stored in float: a tiny reading rounds to 0, one just below
+        // the maximum range may round up to it, one at it (8.183) may round down below it.
         scan.ranges_m[i] = static_cast<float>(r);
         const double stored = scan.ranges_m[i];
-        const bool ok = stored > 0 && stored < max_range;
+        const bool ok = r > 0 && r < max_range && stored > 0 && stored < max_range;
         scan.valid[i] = ok;
         if (!ok) ++log.stats.max_range_readings;
       }

@@ -108,11 +108,11 @@ TEST_F(ReaderHardening, CarmenReadingBeyondFloatIsAnErrorNotInfinity) {
   EXPECT_FALSE(log.steps[0].laser.valid[1]);
 }
 
-TEST_F(ReaderHardening, ReadingsAreValidOrNotAsStoredInFloat) {
+TEST_F(ReaderHardening, ReadingsAreValidOnlyIfValidAsReadAndAsStored) {
   // Found by fuzz_carmen (regressions/carmen/reading-1e-98-rounds-to-zero): 7.8e-98 is > 0 as
   // a double, so it was flagged valid, but it is stored as the float 0. Likewise a reading just
-  // short of the maximum range rounds up to it. Both are no-returns; the DP-SLAM log reader had
-  // the same code.
+  // short of the maximum range rounds up to it. Both are no-returns, as is a reading at the
+  // maximum that rounds down below it; the DP-SLAM log reader had the same code.
   const auto tiny = dpslam::readLog(write("tiny.clf", flaser("7.8e-98")), "carmen", {});
   EXPECT_EQ(tiny.steps[0].laser.ranges_m[1], 0.0f);
   EXPECT_FALSE(tiny.steps[0].laser.valid[1]);
@@ -122,6 +122,12 @@ TEST_F(ReaderHardening, ReadingsAreValidOrNotAsStoredInFloat) {
   const auto near = dpslam::readLog(write("near.clf", flaser("81.909999999")), "carmen", at_81_91);
   EXPECT_GE(static_cast<double>(near.steps[0].laser.ranges_m[1]), 81.91);
   EXPECT_FALSE(near.steps[0].laser.valid[1]);
+  // And the other way: 8.183 at a maximum of 8.183 is a no-return although 8.183f < 8.183.
+  LogReadOptions at_8_183;
+  at_8_183.laser_max_range_m = 8.183;
+  const auto at = dpslam::readLog(write("at.clf", flaser("8.183")), "carmen", at_8_183);
+  EXPECT_LT(static_cast<double>(at.steps[0].laser.ranges_m[1]), 8.183);
+  EXPECT_FALSE(at.steps[0].laser.valid[1]);
   const std::string d = write("tiny.log", "Odometry 0 0 0\nLaser 3 1.0 7.8e-98 3.0\n");
   const auto dl = dpslam::readLog(d, "dpslam", {});
   EXPECT_EQ(dl.steps[0].laser.ranges_m[1], 0.0f);
