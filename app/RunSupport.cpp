@@ -130,10 +130,9 @@ RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
       static_cast<std::size_t>(cfg.getInt("hierarchy", "proposals_per_particle", 1, 1, 1000));
   s.high_filter.resample_ess_fraction =
       cfg.getDouble("hierarchy", "resample_ess_fraction", s.filter.resample_ess_fraction, 0, 1);
-  s.high_filter.selection = parseSelection(cfg.getChoice(
-      "hierarchy", "proposal_selection",
-      s.filter.selection == dpmap::FilterOptions::Selection::kPool ? "pool" : "per_particle",
-      {"pool", "per_particle"}));
+  s.high_filter.selection =
+      parseSelection(cfg.getChoice("hierarchy", "proposal_selection",
+                                   selectionName(s.filter.selection), {"pool", "per_particle"}));
   // Pre-scoring is the low level's ([filter]): the high level has no quick score of a segment.
   s.high_filter.prescore_keep = 0;
   s.high_filter.prescore_per_particle = false;

@@ -166,16 +166,11 @@ class ParticleFilter {
     //    The candidates are the P * K proposals, or with per-particle selection one per
     //    particle (then the K proposals' mean likelihood is the particle's).
     const bool per_particle = K > 1 && opt_.selection == FilterOptions::Selection::kPerParticle;
-    if (per_particle) {
-      selectPerParticle(rng);
-    } else {
-      candidates_.resize(N);
-      for (std::size_t j = 0; j < N; ++j) candidates_[j] = j;
-      cand_log_w_ = log_w_;
-    }
-    normalizeLogWeights(cand_log_w_, w_);
+    if (per_particle) selectPerParticle(rng);
+    const std::vector<double>& cand_log_w = per_particle ? cand_log_w_ : log_w_;
+    normalizeLogWeights(cand_log_w, w_);
     st.ess = effectiveSampleSize(w_);
-    st.best_log_likelihood = *std::max_element(cand_log_w_.begin(), cand_log_w_.end());
+    st.best_log_likelihood = *std::max_element(cand_log_w.begin(), cand_log_w.end());
     st.resampled =
         (K > 1 && !per_particle) || st.ess < opt_.resample_ess_fraction * static_cast<double>(P);
     if (st.resampled) {
@@ -185,7 +180,8 @@ class ParticleFilter {
       for (std::size_t i = 0; i < P; ++i) picks_[i] = i;
     }
     ancestors_.resize(P);
-    for (std::size_t i = 0; i < P; ++i) ancestors_[i] = candidates_[picks_[i]];
+    for (std::size_t i = 0; i < P; ++i)
+      ancestors_[i] = per_particle ? candidates_[picks_[i]] : picks_[i];
     auto t3 = Clock::now();
     st.resample_s = seconds(t2, t3);
 

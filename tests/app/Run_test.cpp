@@ -325,18 +325,25 @@ TEST(Run, HierarchicalSameSeedSameResultForAnyThreadCount) {
   for (const auto& d : {a, b}) fs::remove_all(d);
 }
 
+// 60 office steps with 6 (low-level) particles and 20-step segments in `mode`, plus `extra`.
+Result runShortOffice(const std::string& mode, const std::string& extra, const fs::path& out) {
+  return run(kOffice + " --set filter.mode=" + mode +
+                 " --set input.max_steps=60 --set filter.particles=6"
+                 " --set hierarchy.segment_steps=20 --set output.progress=off" +
+                 extra + " --out " + out.string(),
+             out);
+}
+
 TEST(Run, PrescoringRunsFlatAndInTheHierarchicalLowLevel) {
   // [filter] prescore_keep applies to the flat filter and to the low level; the high level
   // keeps its own proposals_per_particle without it.
   for (const char* mode : {"flat", "hierarchical"}) {
     const fs::path out = tempDir(std::string("prescore_") + mode);
-    const Result r = run(kOffice + " --set filter.mode=" + mode +
-                             " --set input.max_steps=60 --set filter.particles=6"
-                             " --set hierarchy.particles=6 --set hierarchy.segment_steps=20"
-                             " --set filter.proposals_per_particle=4 --set filter.prescore_keep=2"
-                             " --set output.progress=off --out " +
-                             out.string(),
-                         out);
+    const Result r = runShortOffice(mode,
+                                    " --set hierarchy.particles=6"
+                                    " --set filter.proposals_per_particle=4"
+                                    " --set filter.prescore_keep=2",
+                                    out);
     ASSERT_EQ(r.code, 0) << mode << ": " << r.err;
     EXPECT_EQ(dpslam::readTum((out / "trajectory.tum").string()).size(), 60u) << mode;
     EXPECT_NE(slurp(out / "summary.json").find("\"prescore_keep\": 2"), std::string::npos);
@@ -359,15 +366,12 @@ TEST(Run, PerParticleSelectionRunsFlatAndAtBothLevels) {
   // proposal_selection (defaulting to [filter]'s) the high level's. summary.json says which.
   for (const char* mode : {"flat", "hierarchical"}) {
     const fs::path out = tempDir(std::string("selection_") + mode);
-    const Result r = run(kOffice + " --set filter.mode=" + mode +
-                             " --set input.max_steps=60 --set filter.particles=6"
-                             " --set hierarchy.particles=5 --set hierarchy.segment_steps=20"
-                             " --set filter.proposals_per_particle=3"
-                             " --set filter.proposal_selection=per_particle"
-                             " --set hierarchy.proposals_per_particle=2"
-                             " --set output.progress=off --out " +
-                             out.string(),
-                         out);
+    const Result r = runShortOffice(mode,
+                                    " --set hierarchy.particles=5"
+                                    " --set filter.proposals_per_particle=3"
+                                    " --set filter.proposal_selection=per_particle"
+                                    " --set hierarchy.proposals_per_particle=2",
+                                    out);
     ASSERT_EQ(r.code, 0) << mode << ": " << r.err;
     EXPECT_EQ(dpslam::readTum((out / "trajectory.tum").string()).size(), 60u) << mode;
     const std::string summary = slurp(out / "summary.json");
