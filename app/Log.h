@@ -56,6 +56,13 @@ struct Log {
   std::string format;  ///< "rawlog", "carmen", "dpslam"
   std::vector<LogStep> steps;
   LogReadStats stats;
+  /// For a log of selected steps (app/UpdateSteps.h): steps[i] is step source_steps[i] of the
+  /// log as read. Empty: every step is its own.
+  std::vector<std::size_t> source_steps;
+  /// The step's index in the log as read (what messages and stats.csv name).
+  std::size_t sourceStep(std::size_t t) const {
+    return t < source_steps.size() ? source_steps[t] : t;
+  }
 };
 
 }  // namespace dpslam

@@ -18,6 +18,7 @@
 #include "app/Signals.h"
 #include "app/SimulateConfig.h"
 #include "app/TrajectoryIO.h"
+#include "app/UpdateSteps.h"
 #include "dpmap/ParticleFilter.h"
 #include "models/SensorModels.h"
 
@@ -94,7 +95,7 @@ RunOutput runMode(const RunSettings& s, const Log& log, const dpmap::MotionModel
   hooks.before_step = [&](std::size_t t, const std::vector<dpmap::Particle>& particles,
                           const dpmap::Pose2& u, const models::RangeScanData& scan) {
     if (StopSignals::received() != 0) return std::string("signal");
-    const std::string at = log.path + ": step " + std::to_string(t) + ": ";
+    const std::string at = log.path + ": step " + std::to_string(log.sourceStep(t)) + ": ";
     if (rss_mb > s.limits.max_memory_mb)
       return at + "the run uses " + Json::number(std::round(rss_mb)) +
              " MB, more than [limits] max_memory_mb = " +
@@ -223,6 +224,14 @@ int runCommand(const Args& args) {
   const ScanMatchStats matched =
       s.scan_matching ? scanMatchOdometry(log, s.scan_match) : ScanMatchStats{};
 
+  // With [filter] update_min_*, the filter runs on the steps after which the robot moved; the
+  // others follow the odometry (app/UpdateSteps.h).
+  const std::vector<std::size_t> selected = selectUpdateSteps(log, s.updates);
+  const bool every_step = selected.size() == log.steps.size();
+  Log selected_log;
+  if (!every_step) selected_log = takeSteps(log, selected);
+  const Log& run_log = every_step ? log : selected_log;
+
   // From here on a stop signal ends the run between two steps, keeping what was completed.
   const StopSignals signals;
   Json summary = Json::object();
@@ -241,7 +250,7 @@ int runCommand(const Args& args) {
   // The map bounds cover the finer of the two levels' grids.
   MapBounds bounds(s.limits.max_map_cells,
                    std::min(s.sensor_opts.resolution_m, s.high_sensor_opts.resolution_m));
-  Progress progress(log.steps.size(), s.progress);
+  Progress progress(run_log.steps.size(), s.progress);
   RunOutput r;
   try {
     // stats.csv grows by a row per step: streamed to its temporary, renamed with the others.
@@ -249,7 +258,7 @@ int runCommand(const Args& args) {
     StopSignals::removeOnAbort(stats.tempPath());
     if (s.sensor_model == "thesis-binary") {
       r = runMode<dpmap::BinaryCell>(
-          s, log, *setup.motion,
+          s, run_log, *setup.motion,
           [&](const models::RangeScanData& scan,
               bool high) -> std::unique_ptr<dpmap::SensorModel<dpmap::BinaryCell>> {
             return std::make_unique<models::ThesisBinarySonarModel>(
@@ -258,13 +267,23 @@ int runCommand(const Args& args) {
           bounds, progress, stats);
     } else {
       r = runMode<dpmap::PenetrationCell>(
-          s, log, *setup.motion,
+          s, run_log, *setup.motion,
           [&](const models::RangeScanData& scan,
               bool high) -> std::unique_ptr<dpmap::SensorModel<dpmap::PenetrationCell>> {
             return std::make_unique<models::PenetrationModel>(
                 high ? s.high_sensor_opts.penetration : s.sensor_opts.penetration, scan);
           },
           bounds, progress, stats);
+    }
+    r.summary.set("filter_steps", r.steps_done);
+    r.summary.set("update_min_travel_m", s.updates.min_travel_m);
+    r.summary.set("update_min_rotation_rad", s.updates.min_rotation_rad);
+    if (!every_step) {  // poses at every step of the log
+      const std::size_t covered =
+          r.steps_done < selected.size() ? selected[r.steps_done] : log.steps.size();
+      r.filtered = fillSkippedSteps(log, selected, r.filtered, covered);
+      r.smoothed = fillSkippedSteps(log, selected, r.smoothed, covered);
+      r.steps_done = covered;
     }
     const int signal = r.stop_reason == "signal" ? StopSignals::received() : 0;
     writeOutputs(s, log, r, signal, bounds, stats, s.out_dir, summary);

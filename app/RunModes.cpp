@@ -65,7 +65,7 @@ dpmap::StepStats guardedStep(const Log& log, std::size_t t, F&& f) {
   try {
     return f();
   } catch (const std::exception& e) {
-    throw UserError(log.path + ": step " + std::to_string(t) + ": " + e.what());
+    throw UserError(log.path + ": step " + std::to_string(log.sourceStep(t)) + ": " + e.what());
   }
 }
 
@@ -100,7 +100,7 @@ RunOutput runFlat(const RunSettings& s, const Log& log, const dpmap::MotionModel
     const dpmap::StepStats st =
         guardedStep(log, t, [&] { return pf.processStep(u, motion, *sensor, rng); });
     out.filtered.push_back({step.timestamp_s, pf.particles()[pf.bestParticle()].pose});
-    hooks.write_stats(statsRow(t, step.timestamp_s, st, "flat"));
+    hooks.write_stats(statsRow(log.sourceStep(t), step.timestamp_s, st, "flat"));
     out.counters.resampled += st.resampled ? 1 : 0;
     out.steps_done = t + 1;
     hooks.on_step(t + 1);
@@ -172,7 +172,7 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
     const auto& hp = high.filter().particles();
     high_best_end[k] = hp[high.filter().bestParticle()].pose;
     high_resampled += st.resampled ? 1 : 0;
-    high_stats += statsRow(last, log.steps[last].timestamp_s, st, "high");
+    high_stats += statsRow(log.sourceStep(last), log.steps[last].timestamp_s, st, "high");
   };
 
   std::size_t done_segments = 0;
@@ -199,7 +199,7 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
       const dpmap::StepStats st =
           guardedStep(log, t, [&] { return low.processStep(u, motion, *sensor, low_rng); });
       d.low_best.push_back(low.particles()[low.bestParticle()].pose);
-      hooks.write_stats(statsRow(t, step.timestamp_s, st, "low"));
+      hooks.write_stats(statsRow(log.sourceStep(t), step.timestamp_s, st, "low"));
       out.counters.resampled += st.resampled ? 1 : 0;
       out.steps_done = t + 1;
       hooks.on_step(t + 1);

@@ -7,6 +7,7 @@
 #include "app/MapWriters.h"
 #include "app/RunLimits.h"
 #include "app/ScanMatching.h"
+#include "app/UpdateSteps.h"
 #include "dpmap/DPMap.h"
 #include "dpmap/ParticleFilter.h"
 #include "models/SensorModels.h"
@@ -44,6 +45,7 @@ struct RunSettings {
   bool initial_pose_from_odometry = true;
   dpmap::Pose2 initial_pose;  ///< used when not from odometry ("zero" or "x y theta")
   std::string mode = "flat";  ///< [filter] mode: flat | hierarchical
+  UpdateThresholds updates;   ///< [filter] update_min_travel_m, update_min_rotation_rad
   // [sensor]
   std::string sensor_model = "penetration";  ///< thesis-binary | penetration
   SensorSettings sensor_opts;

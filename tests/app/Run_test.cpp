@@ -495,3 +495,76 @@ TEST(Run, BadInputIsAOneLineErrorWithoutOutputs) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Run, UpdatesAfterTheRobotMovedStillGiveAPoseAtEveryScan) {
+  // [filter] update_min_travel_m / update_min_rotation_rad: the filter runs on fewer steps;
+  // the trajectories keep one pose per scan with the input's timestamps, stats.csv has a row
+  // per filter step naming the log's step, and the steps in between follow the odometry.
+  const auto gt = dpslam::readTum(kSource + "/datasets/track/track.groundtruth.tum");
+  const auto odo = dpslam::readTum(kSource + "/datasets/track/track.odometry.tum");
+  for (const char* mode : {"flat", "hierarchical"}) {
+    const fs::path out = tempDir(std::string("updates_") + mode);
+    const Result r = run(kDefault +
+                             " --set input.max_steps=300 --set filter.particles=20"
+                             " --set filter.update_min_travel_m=0.1"
+                             " --set filter.update_min_rotation_rad=0.2"
+                             " --set filter.mode=" +
+                             mode +
+                             " --set hierarchy.segment_steps=10 --set hierarchy.particles=10"
+                             " --set output.progress=off --out " +
+                             out.string(),
+                         out);
+    ASSERT_EQ(r.code, 0) << mode << ": " << r.err;
+    for (const char* f : {"trajectory.tum", "trajectory_filtered.tum"}) {
+      const auto traj = dpslam::readTum((out / f).string());
+      ASSERT_EQ(traj.size(), 300u) << mode << " " << f;
+      for (std::size_t i = 0; i < traj.size(); ++i)
+        ASSERT_NEAR(traj[i].t_s, gt[i].t_s, 1e-6) << mode << " " << f << " " << i;
+    }
+    // Filter steps: step 0, then only where the odometry moved 0.1 m or turned 0.2 rad.
+    std::ifstream stats(out / "stats.csv");
+    std::string line;
+    std::getline(stats, line);
+    std::vector<std::size_t> steps;
+    while (std::getline(stats, line))
+      if (line.find(",high") == std::string::npos) steps.push_back(std::stoul(line));
+    ASSERT_GT(steps.size(), 10u) << mode;
+    EXPECT_LT(steps.size(), 150u) << mode;
+    EXPECT_EQ(steps.front(), 0u);
+    for (std::size_t k = 1; k < steps.size(); ++k) {
+      ASSERT_GT(steps[k], steps[k - 1]);
+      const dpmap::Pose2 d = odo[steps[k - 1]].pose.between(odo[steps[k]].pose);
+      EXPECT_TRUE(std::hypot(d.x_m, d.y_m) >= 0.1 - 1e-6 ||
+                  std::abs(dpmap::wrapAngle(d.theta_rad)) >= 0.2 - 1e-6)
+          << mode << " step " << steps[k];
+    }
+    const std::string summary = slurp(out / "summary.json");
+    EXPECT_NE(summary.find("\"filter_steps\": " + std::to_string(steps.size()) + ","),
+              std::string::npos)
+        << summary;
+    EXPECT_NE(summary.find("\"steps_completed\": 300,"), std::string::npos) << summary;
+    // Between two filter steps the smoothed path moves as the odometry does.
+    const auto traj = dpslam::readTum((out / "trajectory.tum").string());
+    const std::size_t a = steps[3], b = steps[4];
+    ASSERT_GT(b, a + 1) << "no skipped step to check";
+    for (std::size_t t = a + 1; t < b; ++t) {
+      const dpmap::Pose2 want = odo[a].pose.between(odo[t].pose);
+      const dpmap::Pose2 got = traj[a].pose.between(traj[t].pose);
+      EXPECT_NEAR(got.x_m, want.x_m, 1e-6) << mode << " " << t;
+      EXPECT_NEAR(got.y_m, want.y_m, 1e-6) << mode << " " << t;
+      EXPECT_NEAR(dpmap::wrapAngle(got.theta_rad - want.theta_rad), 0, 1e-6) << mode << " " << t;
+    }
+    fs::remove_all(out);
+  }
+  // A negative threshold is refused, naming the key.
+  const fs::path bad = tempDir("updates_bad");
+  const Result r =
+      run(kDefault + " --set filter.update_min_travel_m=-1 --out " + bad.string(), bad);
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("[filter] update_min_travel_m"), std::string::npos) << r.err;
+  fs::remove_all(bad);
+}
+
+}  // namespace
