@@ -350,7 +350,9 @@ int compareCommand(const Args& args) {
         "steps",
         [](const MethodResult& m) { return num(summaryNumber(m.summary, "steps"), "%.0f"); },
         std::to_string(log.steps.size()));
-    t.push_back({"model", summaryString(d.summary, "sensor_model") + " sensor model",
+    t.push_back({"model",
+                 summaryString(d.summary, "sensor_model") + " sensor model, " +
+                     num(summaryNumber(d.summary, "filter_steps"), "%.0f") + " filter updates",
                  summaryString(r.summary, "pf_algorithm") + ", " +
                      num(summaryNumber(r.summary, "filter_updates"), "%.0f") + " filter updates",
                  "dead reckoning"});
