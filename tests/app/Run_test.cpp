@@ -5,6 +5,7 @@
 #include "app/EvalMetrics.h"
 #include "app/LogReader.h"
 #include "app/LoopClosure.h"
+#include "app/Relations.h"
 #include "app/TrajectoryIO.h"
 #include "tests/app/TestFiles.h"
 
@@ -565,6 +566,35 @@ TEST(Run, UpdatesAfterTheRobotMovedStillGiveAPoseAtEveryScan) {
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.err.find("[filter] update_min_travel_m"), std::string::npos) << r.err;
   fs::remove_all(bad);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(RunSlow, IntelAsShippedBeatsGMappingsPublishedError) {
+  // config/intel.ini as shipped on the whole Intel log (13631 scans, ../shared, not bundled:
+  // skipped without it): 100 particles x 10 pre-scored proposals, a filter step every 0.3 m
+  // or 15 deg. Measured (seed 1): 0.050 +- 0.045 m over 2984 relations (seeds 2-4: 0.054,
+  // 0.243, 0.054 m) with 2261 filter steps; GMapping's published mean is 0.070 m.
+  const fs::path shared = fs::path(kSource) / "../shared/datasets/carmen";
+  if (!fs::exists(shared / "intel.clf.gz")) GTEST_SKIP() << "no " << shared.string();
+  const fs::path out = tempDir("intel");
+  const Result r =
+      run(kSource + "/config/intel.ini --set output.progress=off --out " + out.string(), out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto traj = dpslam::readTum((out / "trajectory.tum").string());
+  EXPECT_EQ(traj.size(), 13631u);
+  EXPECT_NE(slurp(out / "summary.json").find("\"filter_steps\": 2261,"), std::string::npos);
+  const auto rel = dpslam::computeRelationsError(
+      traj, dpslam::readRelations((shared / "intel.relations").string()), {});
+  EXPECT_EQ(rel.used, rel.relations);
+  std::printf("intel relations: %.3f +- %.3f m, %.2f +- %.2f deg over %zu\n",
+              rel.translation_m.mean, rel.translation_m.std, rel.rotation_deg.mean,
+              rel.rotation_deg.std, rel.used);
+  EXPECT_LT(rel.translation_m.mean, 0.070);
+  EXPECT_LT(rel.rotation_deg.mean, 2.0);
+  fs::remove_all(out);
 }
 
 }  // namespace
