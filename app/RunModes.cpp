@@ -3,6 +3,7 @@
 #include "dpmap/Hierarchy.h"
 #include "dpmap/ParticleFilter.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -175,6 +176,23 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
     high_stats += statsRow(log.sourceStep(last), log.steps[last].timestamp_s, st, "high");
   };
 
+  // DP-SLAM 0.1.1 starts each segment's map with the previous segment's last scans, placed
+  // along the previous segment's most likely path relative to its end (the new origin).
+  const auto seed = [&](const SegmentData& prev, dpmap::ParticleFilter<Cell>& low) {
+    const auto& paths = prev.summary.paths;
+    const auto best =
+        std::max_element(paths.begin(), paths.end(),
+                         [](const auto& a, const auto& b) { return a.log_weight < b.log_weight; });
+    if (best == paths.end()) return;
+    const std::size_t n = best->poses.size();
+    const dpmap::Pose2 end = best->poses.back();
+    low.insertShared([&](dpmap::MapUpdate<Cell>& update) {
+      for (std::size_t i = n - std::min(n, s.seed_steps); i < n; ++i)
+        if (!prev.scans[i].beams.empty())
+          make_sensor(prev.scans[i], false)->insert(end.between(best->poses[i]), update);
+    });
+  };
+
   std::size_t done_segments = 0;
   // The high level's particles as of its last finished segment (it may be running now).
   std::vector<dpmap::Particle> high_particles = high.filter().particles();
@@ -184,6 +202,7 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
     const std::size_t n = std::min(L, T - d.first);
     dpmap::Rng low_rng = base.fork(k + 1);
     dpmap::ParticleFilter<Cell> low(s.filter, dpmap::Pose2{0, 0, 0});
+    if (k > 0 && s.seed_steps > 0) seed(segs[k - 1], low);
     d.scans.reserve(n);  // the sensor models keep references to the scans
     std::size_t i = 0;
     for (; i < n; ++i) {
@@ -247,6 +266,7 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
   out.summary.set("final_map_entries", hpf.map().entryCount());
   out.summary.set("segments", done_segments);
   out.summary.set("segment_steps", L);
+  out.summary.set("seed_steps", s.seed_steps);
   out.summary.set("high_level_particles", s.high_filter.particles);
   out.summary.set("high_level_proposals_per_particle", s.high_filter.proposals_per_particle);
   out.summary.set("high_level_proposal_selection", selectionName(s.high_filter.selection));

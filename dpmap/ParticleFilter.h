@@ -109,6 +109,21 @@ class ParticleFilter {
         });
   }
 
+  /// Writes an observation into the map every particle shares, before the first generation:
+  /// insert(update) writes through `update` into the common ancestor of all particles.
+  /// Hierarchical SLAM seeds each segment's fresh map with the previous segment's last scans
+  /// this way (DP-SLAM 0.1.1), so that the segment's first steps have a map to localise in.
+  template <class Insert>
+  void insertShared(Insert&& insert) {
+    if (generation_ != 0)
+      throw InvalidArgument("ParticleFilter::insertShared: only before the first generation");
+    // After the constructor's prune every particle is a child of the root (or, with one
+    // particle, the root's survivor itself).
+    const NodeId shared = particles_.size() == 1 ? particles_[0].node : map_.tree().root();
+    NodeMapUpdate<Cell> update(map_, shared);
+    insert(static_cast<MapUpdate<Cell>&>(update));
+  }
+
   /// For generation() callers without a cheaper score: pre-scoring then ranks by the full one.
   struct NoPrescore {};
 

@@ -395,6 +395,30 @@ TEST(Run, PerParticleSelectionRunsFlatAndAtBothLevels) {
   fs::remove_all(bad);
 }
 
+TEST(Run, HierarchicalSegmentsSeededWithThePreviousSegmentsLastScans) {
+  // [hierarchy] seed_steps (DP-SLAM 0.1.1): each segment's fresh low-level map starts with the
+  // previous segment's last scans. It changes the result, keeps it independent of the thread
+  // count, and may not exceed the segment.
+  const fs::path plain = tempDir("seed_plain"), a = tempDir("seed_a"), b = tempDir("seed_b");
+  const std::string hier = " --set hierarchy.particles=6";
+  ASSERT_EQ(runShortOffice("hierarchical", hier, plain).code, 0);
+  const std::string seeded = hier + " --set hierarchy.seed_steps=10";
+  const Result ra = runShortOffice("hierarchical", seeded + " --set filter.threads=1", a);
+  ASSERT_EQ(ra.code, 0) << ra.err;
+  ASSERT_EQ(runShortOffice("hierarchical", seeded + " --set filter.threads=2", b).code, 0);
+  EXPECT_EQ(dpslam::readTum((a / "trajectory.tum").string()).size(), 60u);
+  EXPECT_NE(slurp(a / "trajectory.tum"), slurp(plain / "trajectory.tum"));
+  EXPECT_EQ(slurp(a / "trajectory.tum"), slurp(b / "trajectory.tum"));
+  EXPECT_EQ(slurp(a / "map.pgm"), slurp(b / "map.pgm"));
+  EXPECT_NE(slurp(a / "summary.json").find("\"seed_steps\": 10"), std::string::npos);
+  const fs::path bad = tempDir("seed_bad");
+  const Result r = runShortOffice("hierarchical", " --set hierarchy.seed_steps=21", bad);
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("[hierarchy] seed_steps"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(bad / "trajectory.tum"));
+  for (const auto& d : {plain, a, b, bad}) fs::remove_all(d);
+}
+
 TEST(RunSlow, Loop5HierarchicalRunsToTheEnd) {
   const fs::path out = tempDir("loop5_hier");
   const Result r = run(kSource +

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <mutex>
 #include <utility>
 #include <vector>
@@ -192,6 +193,69 @@ TEST(ParticleFilter, RecordedDeltasWriteExactlyWhatDirectWritesDo) {
     }
   });
   EXPECT_GT(compared, 1000u);
+}
+
+// A naive full copy of one particle's map: every cell's value, written in place.
+class NaiveMap final : public MapUpdate<PenetrationCell> {
+ public:
+  PenetrationCell& cell(CellIndex c, bool* was_unknown = nullptr) override {
+    if (was_unknown) *was_unknown = cells.count(c) == 0;
+    return cells[c];
+  }
+  std::map<CellIndex, PenetrationCell> cells;
+};
+
+// insertShared (hierarchical SLAM's seeded segment map): every particle's map, before and
+// after real steps, is exactly the seed followed by its own lineage's scans, as a naive full
+// copy replayed along the particle's path gives it; for direct and recorded writes, 1 and 7
+// particles.
+TEST(ParticleFilter, InsertSharedSeedsEveryParticlesMapAsANaiveCopyDoes) {
+  const auto seedScans = [](MapUpdate<PenetrationCell>& m) {
+    RaySensor(false, 100).insert({0.2, -0.1, 0.3}, m);
+    RaySensor(false, 101).insert({-0.3, 0.25, -1.0}, m);
+  };
+  for (const bool deltas : {false, true})
+    for (const std::size_t P : {std::size_t{1}, std::size_t{7}}) {
+      FilterOptions opt;
+      opt.particles = P;
+      opt.threads = 2;
+      ParticleFilter<PenetrationCell> pf(opt, {0, 0, 0});
+      pf.insertShared(seedScans);
+      NaiveMap seed;
+      seedScans(seed);
+      ASSERT_GT(seed.cells.size(), 100u);
+      const auto check = [&](const char* when) {
+        std::size_t compared = 0;
+        for (std::size_t i = 0; i < P; ++i) {
+          NaiveMap naive;
+          seedScans(naive);
+          for (const PathPoint& pp : pf.path(i))
+            if (pp.generation >= 1)
+              RaySensor(deltas, static_cast<int>(pp.generation - 1)).insert(pp.pose, naive);
+          std::size_t known = 0;
+          pf.map().cells().forEachCell([&](CellIndex c, const auto&) {
+            const PenetrationCell* got = pf.map().read(pf.particles()[i].node, c);
+            const auto want = naive.cells.find(c);
+            ASSERT_EQ(got != nullptr, want != naive.cells.end())
+                << when << ", particle " << i << ", cell " << c.x << " " << c.y;
+            if (!got) return;
+            ASSERT_EQ(got->d_m, want->second.d_m) << when << ", particle " << i;
+            ASSERT_EQ(got->h, want->second.h) << when << ", particle " << i;
+            ++known;
+          });
+          EXPECT_EQ(known, naive.cells.size()) << when << ", particle " << i;
+          compared += known;
+        }
+        return compared;
+      };
+      EXPECT_EQ(check("after the seed"), P * seed.cells.size());
+      NoisyOdometry motion(0.3);
+      Rng rng(5);
+      for (int t = 0; t < 12; ++t)
+        pf.processStep({0.1, 0, 0.05}, motion, RaySensor(deltas, t), rng);
+      EXPECT_GT(check("after 12 steps"), P * seed.cells.size());
+      EXPECT_THROW(pf.insertShared(seedScans), InvalidArgument);  // only before the first step
+    }
 }
 
 // Pre-scoring (DP-SLAM 0.1.1): with K proposals per particle and prescore_keep = k, only the
