@@ -122,8 +122,9 @@ RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
   s.segment_steps =
       static_cast<std::size_t>(cfg.getInt("hierarchy", "segment_steps", 40, 1, 1000000));
   s.scan_stride = static_cast<std::size_t>(cfg.getInt("hierarchy", "scan_stride", 1, 1, 1000000));
-  s.seed_steps = static_cast<std::size_t>(
-      cfg.getInt("hierarchy", "seed_steps", 0, 0, static_cast<long>(s.segment_steps)));
+  s.seed_steps = static_cast<std::size_t>(cfg.getInt("hierarchy", "seed_steps",
+                                                     static_cast<long>(s.segment_steps / 2), 0,
+                                                     static_cast<long>(s.segment_steps)));
   s.high_start_sigma_xy_m = cfg.getDouble("hierarchy", "start_sigma_xy_m", 0.05, 0, 100);
   s.high_start_sigma_theta_rad =
       cfg.getDouble("hierarchy", "start_sigma_theta_rad", 0.0175, 0, 3.2);

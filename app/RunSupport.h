@@ -52,7 +52,7 @@ struct RunSettings {
   // [hierarchy] and [high_sensor]: the high level of hierarchical mode
   std::size_t segment_steps = 40;
   std::size_t scan_stride = 1;
-  std::size_t seed_steps = 0;  ///< [hierarchy] seed_steps (0 = each segment from an empty map)
+  std::size_t seed_steps = 20;  ///< [hierarchy] seed_steps (0 = each segment from an empty map)
   double high_start_sigma_xy_m = 0.05;
   double high_start_sigma_theta_rad = 0.0175;
   dpmap::FilterOptions high_filter;

@@ -238,7 +238,9 @@ TEST(RunSlow, OfficeLaserFlatAndHierarchicalAgainstDeadReckoning) {
   // The whole office loop (2237 steps, 75.7 m) with config/office.ini's laser setting.
   // Measured (2026-12-16): dead reckoning ATE RMSE 3.107 m; flat, 40 particles: 0.414 m at
   // seed 1 (seeds 2, 3: 0.180, 0.165 m); hierarchical, 20 low-level + 20 high-level particles
-  // (the same budget of 40): 0.319 m at seed 1 (seeds 2, 3: 0.379, 0.388 m).
+  // (the same budget of 40), segments seeded with the previous one's last 20 scans (the
+  // default since 2026-12-17): 0.308 m at seed 1 (seeds 2, 3: 0.323, 0.445 m; unseeded 0.319,
+  // 0.379, 0.388 m).
   const fs::path flat = tempDir("office_flat"), hier = tempDir("office_hier");
   const Result a = run(kOffice + " --set output.progress=off --out " + flat.string(), flat);
   ASSERT_EQ(a.code, 0) << a.err;
@@ -255,7 +257,7 @@ TEST(RunSlow, OfficeLaserFlatAndHierarchicalAgainstDeadReckoning) {
   EXPECT_LT(e_flat, dr / 4) << "flat " << e_flat;  // several times smaller
   EXPECT_LT(e_hier, dr / 3) << "hierarchical " << e_hier;
   // Not asserted, reported: hierarchical beats flat at this seed but is worse on average over
-  // seeds 1-3 (0.362 m against 0.253 m); asserting this seed's order would hide that. See the
+  // seeds 1-3 (0.359 m against 0.253 m); asserting this seed's order would hide that. See the
   // README's hierarchical section.
   std::printf("office ATE RMSE: dead reckoning %.3f m, flat %.3f m, hierarchical %.3f m\n", dr,
               e_flat, e_hier);
@@ -396,12 +398,13 @@ TEST(Run, PerParticleSelectionRunsFlatAndAtBothLevels) {
 }
 
 TEST(Run, HierarchicalSegmentsSeededWithThePreviousSegmentsLastScans) {
-  // [hierarchy] seed_steps (DP-SLAM 0.1.1): each segment's fresh low-level map starts with the
-  // previous segment's last scans. It changes the result, keeps it independent of the thread
-  // count, and may not exceed the segment.
+  // [hierarchy] seed_steps (DP-SLAM 0.1.1; default half a segment): each segment's fresh
+  // low-level map starts with the previous segment's last scans. It changes the result against
+  // an empty map (0), keeps it independent of the thread count, and may not exceed the segment;
+  // the default (half of 20) is what summary.json says.
   const fs::path plain = tempDir("seed_plain"), a = tempDir("seed_a"), b = tempDir("seed_b");
   const std::string hier = " --set hierarchy.particles=6";
-  ASSERT_EQ(runShortOffice("hierarchical", hier, plain).code, 0);
+  ASSERT_EQ(runShortOffice("hierarchical", hier + " --set hierarchy.seed_steps=0", plain).code, 0);
   const std::string seeded = hier + " --set hierarchy.seed_steps=10";
   const Result ra = runShortOffice("hierarchical", seeded + " --set filter.threads=1", a);
   ASSERT_EQ(ra.code, 0) << ra.err;
@@ -411,12 +414,16 @@ TEST(Run, HierarchicalSegmentsSeededWithThePreviousSegmentsLastScans) {
   EXPECT_EQ(slurp(a / "trajectory.tum"), slurp(b / "trajectory.tum"));
   EXPECT_EQ(slurp(a / "map.pgm"), slurp(b / "map.pgm"));
   EXPECT_NE(slurp(a / "summary.json").find("\"seed_steps\": 10"), std::string::npos);
+  EXPECT_NE(slurp(plain / "summary.json").find("\"seed_steps\": 0"), std::string::npos);
+  const fs::path d = tempDir("seed_default");
+  ASSERT_EQ(runShortOffice("hierarchical", hier + " --set filter.threads=1", d).code, 0);
+  EXPECT_EQ(slurp(d / "trajectory.tum"), slurp(a / "trajectory.tum"));
   const fs::path bad = tempDir("seed_bad");
   const Result r = runShortOffice("hierarchical", " --set hierarchy.seed_steps=21", bad);
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.err.find("[hierarchy] seed_steps"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(bad / "trajectory.tum"));
-  for (const auto& d : {plain, a, b, bad}) fs::remove_all(d);
+  for (const auto& dir : {plain, a, b, bad, d}) fs::remove_all(dir);
 }
 
 TEST(RunSlow, Loop5HierarchicalRunsToTheEnd) {
