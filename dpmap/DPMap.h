@@ -396,7 +396,7 @@ class DPMap final : private PruneListener {
     return const_cast<Entry*>(findInTail(s, node));
   }
 
-  const Cell* readByWalk(NodeId node, const std::vector<Entry>& e) const {
+  const Cell* readByWalk(NodeId node, const typename Grid::Entries& e) const {
     for (NodeId n = node; n != kNoNode; n = tree_.node(n).parent)
       if (const auto* own = Grid::findEntry(e, n)) return &own->value;
     return nullptr;

@@ -4,6 +4,7 @@
 /// The grid is stored in square tiles allocated on first write and grows automatically in any
 /// direction; DPMap keeps each cell's entries in ancestry pre-order, so a read is a binary search.
 
+#include "dpmap/InlineVector.h"
 #include "dpmap/Types.h"
 
 #include <algorithm>
@@ -24,10 +25,12 @@ class ObservationMap {
     uint32_t up;  ///< DPMap: index of the nearest entry of an ancestor, or kNoUp
     Cell value;
   };
+  /// A cell's entries: as many as fit in 16 bytes (at least one) are kept in the slot itself.
+  using Entries = InlineVector<Entry, std::max<uint32_t>(1, 16 / sizeof(Entry))>;
   /// The entries of one cell. DPMap keeps entries[0, sorted) in the pre-order of its ancestry
   /// index; entries written since then are appended unsorted. `flags` is DPMap's bookkeeping.
   struct Slot {
-    std::vector<Entry> entries;
+    Entries entries;
     uint32_t sorted = 0;
     uint32_t flags = 0;
     bool empty() const { return entries.empty(); }
@@ -58,7 +61,7 @@ class ObservationMap {
   }
 
   /// The entry of `node` in `e` by linear search, or nullptr.
-  static const Entry* findEntry(const std::vector<Entry>& e, NodeId node) {
+  static const Entry* findEntry(const Entries& e, NodeId node) {
     for (auto it = e.rbegin(); it != e.rend(); ++it)
       if (it->node == node) return &*it;
     return nullptr;
@@ -92,7 +95,7 @@ class ObservationMap {
     std::size_t b = tiles_.capacity() * sizeof(std::unique_ptr<Tile>) + tile_count_ * sizeof(Tile);
     for (const auto& t : tiles_)
       if (t)
-        for (const auto& e : t->cells) b += e.entries.capacity() * sizeof(Entry);
+        for (const auto& e : t->cells) b += e.entries.heapBytes();
     return b;
   }
 
