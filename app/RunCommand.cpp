@@ -57,7 +57,8 @@ options:
   --out DIR                output folder (overrides [output] dir)
   --help                   this text
 
-Config sections: [input] [filter] [motion] [sensor] [output]; see config/default.ini, which
+Config sections: [input] [filter] [motion] [sensor] [output] [limits], and for
+[filter] mode = hierarchical [hierarchy] [high_sensor]; see config/default.ini, which
 documents every key. Relative paths in [input] are relative to the config file's folder.
 )";
 
