@@ -4,11 +4,11 @@
 
 #include "app/Config.h"
 #include "app/RunSupport.h"
+#include "tests/app/TestFiles.h"
 
 #include <gtest/gtest.h>
 
 #include <cctype>
-#include <fstream>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -17,13 +17,6 @@
 namespace {
 
 const std::string kDefaultIni = std::string(DPSLAM_SOURCE_DIR) + "/config/default.ini";
-
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 // "key =" at the start of a line or after "; " / ", " (a commented list of keys).
 bool documents(const std::string& text, const std::string& key) {
@@ -49,7 +42,7 @@ std::string withoutLine(std::string text, const std::string& prefix) {
 }
 
 TEST(ConfigDocs, DefaultIniDocumentsEveryKeyDpslamRunReads) {
-  const std::string doc = slurp(kDefaultIni);
+  const std::string doc = dpslam::test::slurp(kDefaultIni);
   ASSERT_FALSE(doc.empty());
   struct Variant {
     std::string name, text;
