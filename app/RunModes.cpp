@@ -179,13 +179,17 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
   // DP-SLAM 0.1.1 starts each segment's map with the previous segment's last scans, placed
   // along the previous segment's most likely path relative to its end (the new origin).
   const auto seed = [&](const SegmentData& prev, dpmap::ParticleFilter<Cell>& low) {
-    const dpmap::SegmentPath& best = prev.summary.paths.at(prev.summary.best);
-    const std::size_t n = best.poses.size();
-    const dpmap::Pose2 end = best.poses.back();
+    const auto& paths = prev.summary.paths;
+    const auto best =
+        std::max_element(paths.begin(), paths.end(),
+                         [](const auto& a, const auto& b) { return a.log_weight < b.log_weight; });
+    if (best == paths.end()) return;
+    const std::size_t n = best->poses.size();
+    const dpmap::Pose2 end = best->poses.back();
     low.insertShared([&](dpmap::MapUpdate<Cell>& update) {
       for (std::size_t i = n - std::min(n, s.seed_steps); i < n; ++i)
         if (!prev.scans[i].beams.empty())
-          make_sensor(prev.scans[i], false)->insert(end.between(best.poses[i]), update);
+          make_sensor(prev.scans[i], false)->insert(end.between(best->poses[i]), update);
     });
   };
 

@@ -30,9 +30,6 @@ struct SegmentPath {
 /// What the low level hands up for one segment: every particle's path, same length each.
 struct SegmentSummary {
   std::vector<SegmentPath> paths;
-  /// The low level's most likely particle at the segment's end (ParticleFilter::bestParticle:
-  /// after a resampling all weights are equal, the proposal it descends from was not).
-  std::size_t best = 0;
   std::size_t steps() const { return paths.empty() ? 0 : paths.front().poses.size(); }
 };
 
@@ -53,7 +50,6 @@ SegmentSummary summarizeSegment(const ParticleFilter<Cell>& low, std::size_t ste
   const uint64_t first = low.generationCount() - steps + 1;
   SegmentSummary s;
   s.paths.resize(low.particles().size());
-  s.best = low.bestParticle();
   for (std::size_t i = 0; i < low.particles().size(); ++i) {
     SegmentPath& sp = s.paths[i];
     sp.log_weight = low.particles()[i].log_weight;

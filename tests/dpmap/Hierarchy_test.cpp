@@ -62,7 +62,6 @@ TEST(Hierarchy, SummaryHoldsEachParticlesPathOverTheSegment) {
   const SegmentSummary s = summarizeSegment(low, 3);
   ASSERT_EQ(s.paths.size(), 4u);
   EXPECT_EQ(s.steps(), 3u);
-  EXPECT_EQ(s.best, low.bestParticle());  // the most likely path, kept for seeding
   for (const auto& p : s.paths) {
     expectPose(p.poses[0], 1, 0, kPi / 2);
     expectPose(p.poses[1], 1, 1, kPi);
