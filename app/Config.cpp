@@ -204,6 +204,10 @@ std::string Config::raw(const std::string& section, const std::string& key) cons
   if (v.find("${") != std::string::npos || v.find("$env{") != std::string::npos)
     throw UserError(where(section, key) + ": " + quoted(v) +
                     " holds an unexpanded ${...} or $env{...} (missing '}'?)");
+  // A value that ends in '\' before a comment (or given with --set) would end its line in the
+  // effective config (config.ini), where MRPT joins it with the next line.
+  if (!v.empty() && v.back() == '\\')
+    throw UserError(where(section, key) + ": " + quoted(v) + " may not end in '\\'");
   return v;
 }
 

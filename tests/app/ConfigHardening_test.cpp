@@ -76,6 +76,21 @@ TEST(ConfigHardening, BackslashAtTheEndOfALineIsRefused) {
   expectError("[input]\nlog = x\\\nmax_steps = 3\n", "cfg.ini:2: a line may not end in '\\'");
 }
 
+TEST(ConfigHardening, ValueEndingInABackslashBeforeACommentIsRefused) {
+  // Found by fuzz_config: the line ends in a comment, so MRPT reads the value "x \\"; the
+  // effective config then wrote "log = x \\" as the end of a line, which it refused to read back.
+  expectError("[input]\nlog = x \\   ; a comment\n", "[input] log: 'x \\' may not end in '\\'");
+  // Likewise from --set.
+  Config c = Config::fromText("[input]\nlog = x\n", "cfg.ini");
+  c.applyOverride("input.log=y\\");
+  try {
+    dpslam::validateRunConfig(c, "cfg.ini");
+    ADD_FAILURE() << "accepted";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("may not end in"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ConfigHardening, LongAndBinaryLinesAreQuotedShortOnOneLine) {
   const std::string e = errorOf("[input]\n" + std::string(500, 'x') + "\n");
   EXPECT_LT(e.size(), 200u) << e;
