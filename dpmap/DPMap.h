@@ -350,15 +350,23 @@ class DPMap final : private PruneListener {
     }
     const NodeId parent = tree_.node(node).parent;
     Cell init;
+    bool unchanged = false;
     Inherited* memo = use_memo ? &lane.memo[localIndex(op.cell)] : nullptr;
     // Parents do not write during applyDeltas, so a remembered value stays right.
     if (memo && memo->stamp == lane.stamp && memo->parent == parent) {
       init = Cell::applyDelta(memo->known ? &memo->value : nullptr, op.delta);
+      unchanged = memo->known && init == memo->value;
     } else {
       const Cell* inherited = parent == kNoNode ? nullptr : read(parent, op.cell);
       if (memo) *memo = {parent, lane.stamp, inherited != nullptr, inherited ? *inherited : Cell{}};
       init = Cell::applyDelta(inherited, op.delta);
+      unchanged = inherited && init == *inherited;
     }
+    // A delta that leaves the inherited value as it is needs no entry: the node's map reads the
+    // same through its ancestor's (the binary model re-marking a cell its ancestry already
+    // holds occupied, on every lap). A later delta of the node here starts again from that
+    // inherited value, which is what the skipped one left.
+    if (unchanged) return false;
     s.entries.push_back({node, Grid::kNoUp, init});
     if (indexFresh() && isIndexed(node)) lane.tail_has_indexed = true;
     if (!(s.flags & kDirty)) lane.dirty.push_back(&s);

@@ -154,13 +154,30 @@ TEST(DPMapOracle, SeveralSeeds) {
 // threads, with siblings sharing what their parent holds at a cell. Every particle's map must
 // be the oracle's (deltas added in node order, each node's ops in its order), for any number of
 // threads, over a region of many tiles.
+// Deltas, some of which leave the inherited value unchanged (then no entry is needed): binary
+// deltas mark occupied or not at all; a quarter of the penetration deltas add nothing.
+BinaryCell randomDelta(BinaryCell*, Rng& rng) {
+  return {(rng() & 1) ? BinaryCell::kOccupied : BinaryCell::kFree};
+}
+PenetrationCell randomDelta(PenetrationCell*, Rng& rng) {
+  if (rng() % 4 == 0) return {0, 0};
+  return {static_cast<float>(rng.uniform()), static_cast<float>(rng() % 2)};
+}
+bool sameValue(const BinaryCell& a, const BinaryCell& b) {
+  return a.state == b.state;
+}
+bool sameValue(const PenetrationCell& a, const PenetrationCell& b) {
+  return a.d_m == b.d_m && a.h == b.h;  // exact
+}
+
+template <class Cell>
 void runDeltaOracle(std::size_t threads, uint64_t seed) {
-  using Oracle = std::map<CellIndex, PenetrationCell>;
+  using Oracle = std::map<CellIndex, Cell>;
   const std::size_t P = 12;
   const int region = 90;  // 90 x 90 cells: about 36 tiles of 16 x 16
   Rng rng(seed);
   ThreadPool pool(threads);
-  DPMap<PenetrationCell> m;
+  DPMap<Cell> m;
   m.setThreadPool(&pool);
   const NodeId root = m.tree().addRoot({0, 0, 0});
   std::vector<NodeId> leaves;
@@ -177,7 +194,7 @@ void runDeltaOracle(std::size_t threads, uint64_t seed) {
     if (rng() % 2) std::sort(anc.begin(), anc.end());
     std::vector<NodeId> next(P);
     std::vector<Oracle> next_oracle(P);
-    std::vector<std::vector<DeltaOp<PenetrationCell>>> ops(P);
+    std::vector<std::vector<DeltaOp<Cell>>> ops(P);
     // A ray-like walk per node from a shared start, so siblings touch the same cells, some
     // cells several times, and now and then a far cell that grows the grid.
     const int sx = static_cast<int>(rng() % region) - region / 2;
@@ -191,10 +208,10 @@ void runDeltaOracle(std::size_t threads, uint64_t seed) {
         y = std::clamp(y + static_cast<int>(rng() % 3) - 1, -region / 2, region / 2);
         CellIndex c{x, y};
         if (rng() % 300 == 0) c = {static_cast<int32_t>(rng() % 3000) - 1500, 7};
-        PenetrationCell d{static_cast<float>(rng.uniform()), static_cast<float>(rng() % 2)};
+        const Cell d = randomDelta(static_cast<Cell*>(nullptr), rng);
         ops[i].push_back({c, static_cast<uint32_t>(i), d});
-        PenetrationCell& v = next_oracle[i][c];  // zero if the particle never saw c
-        PenetrationCell::addDelta(v, d);
+        Cell& v = next_oracle[i][c];  // Cell{} if the particle never saw c
+        Cell::addDelta(v, d);
         if (!seen.count(c)) {
           seen[c] = true;
           touched.push_back(c);
@@ -213,12 +230,11 @@ void runDeltaOracle(std::size_t threads, uint64_t seed) {
     ASSERT_EQ(m.entryCount(), entries) << "generation " << g;
     for (std::size_t i = 0; i < P; ++i)
       for (const CellIndex c : touched) {
-        const PenetrationCell* got = m.read(leaves[i], c);
+        const Cell* got = m.read(leaves[i], c);
         const auto it = oracle[i].find(c);
         ASSERT_EQ(got != nullptr, it != oracle[i].end()) << "gen " << g << " particle " << i;
         if (got) {
-          ASSERT_EQ(got->d_m, it->second.d_m) << "gen " << g << " particle " << i;  // exact
-          ASSERT_EQ(got->h, it->second.h) << "gen " << g << " particle " << i;
+          ASSERT_TRUE(sameValue(*got, it->second)) << "gen " << g << " particle " << i;
         }
       }
   }
@@ -226,13 +242,59 @@ void runDeltaOracle(std::size_t threads, uint64_t seed) {
 }
 
 TEST(DPMapOracle, AppliedDeltasOneThread) {
-  runDeltaOracle(1, 31);
+  runDeltaOracle<PenetrationCell>(1, 31);
+  runDeltaOracle<BinaryCell>(1, 33);
 }
 TEST(DPMapOracle, AppliedDeltasTwoThreads) {
-  runDeltaOracle(2, 32);
+  runDeltaOracle<PenetrationCell>(2, 32);
+  runDeltaOracle<BinaryCell>(2, 34);
 }
 TEST(DPMapOracle, AppliedDeltasFiveThreads) {
-  for (uint64_t seed = 40; seed < 43; ++seed) runDeltaOracle(5, seed);
+  for (uint64_t seed = 40; seed < 43; ++seed) {
+    runDeltaOracle<PenetrationCell>(5, seed);
+    runDeltaOracle<BinaryCell>(5, seed + 10);
+  }
+}
+
+TEST(DPMap, DeltasThatLeaveTheInheritedValueAddNoEntry) {
+  // The binary model re-marks the cells its ancestry already holds occupied on every lap; such
+  // a delta changes nothing, so the node reads the value through its ancestor and no entry is
+  // stored. A delta on an unknown cell, or one that changes the value, is stored.
+  DPMap<BinaryCell> m;
+  const NodeId root = m.tree().addRoot({0, 0, 0});
+  m.write(root, {0, 0}).state = BinaryCell::kOccupied;
+  m.write(root, {1, 0}).state = BinaryCell::kFree;
+  const NodeId a = m.tree().addChild(root, {0, 0, 0}, 0, 1);
+  const NodeId b = m.tree().addChild(root, {0, 0, 0}, 0, 1);
+  using Op = DeltaOp<BinaryCell>;
+  const BinaryCell occ{BinaryCell::kOccupied}, none{BinaryCell::kFree};
+  std::vector<std::vector<Op>> ops(2);
+  ops[0] = {{{0, 0}, 0, occ}, {{1, 0}, 0, none}, {{0, 0}, 0, occ}};  // all unchanged
+  ops[1] = {{{0, 0}, 1, none}, {{1, 0}, 1, none}, {{1, 0}, 1, occ}, {{2, 0}, 1, none}};
+  m.applyDeltas({a, b}, ops);
+  // b: (1,0) free -> occupied after an unchanged delta there; (2,0) unknown -> free.
+  EXPECT_EQ(m.entryCount(), 4u);
+  EXPECT_TRUE(m.tree().node(a).cells.empty());
+  EXPECT_EQ(m.tree().node(b).cells.size(), 2u);
+  m.prepareReads();
+  EXPECT_TRUE(m.read(a, {0, 0})->occupied());
+  EXPECT_FALSE(m.read(a, {1, 0})->occupied());
+  EXPECT_EQ(m.read(a, {2, 0}), nullptr);
+  EXPECT_TRUE(m.read(b, {0, 0})->occupied());
+  EXPECT_TRUE(m.read(b, {1, 0})->occupied());
+  ASSERT_NE(m.read(b, {2, 0}), nullptr);
+  EXPECT_FALSE(m.read(b, {2, 0})->occupied());
+
+  DPMap<PenetrationCell> p;
+  const NodeId r = p.tree().addRoot({0, 0, 0});
+  p.write(r, {0, 0}).d_m = 1;
+  const NodeId c = p.tree().addChild(r, {0, 0, 0}, 0, 1);
+  std::vector<std::vector<DeltaOp<PenetrationCell>>> pops(1);
+  pops[0] = {{{0, 0}, 0, {0, 0}}, {{1, 0}, 0, {0, 0}}};  // adds nothing; an unknown cell
+  p.applyDeltas({c}, pops);
+  EXPECT_EQ(p.entryCount(), 2u);
+  ASSERT_EQ(p.tree().node(c).cells.size(), 1u);
+  EXPECT_EQ(p.tree().node(c).cells[0], (CellIndex{1, 0}));
 }
 
 TEST(DPMap, AppliedDeltasMustBelongToTheirNode) {
