@@ -4,9 +4,9 @@
 //   ./build/tests/bench/dpmap_bench --benchmark_filter=Sonar
 //
 // Synthetic but shaped like the real workloads: the robot drives a 20 m circle; the "sonar"
-// sensor reads 16 beams x 11 cells (the thesis's +-5 cells around the range) and writes the 16
-// endpoint cells (A = 16); the "laser" sensor reads and writes 180 beams x 17 cells
-// (A ~ 3,000 traced cells, penetration payload).
+// sensor reads 16 beams x 11 cells (the thesis's +-5 cells around the range) and marks the 16
+// endpoint cells occupied (A = 16; recorded deltas, as the thesis-binary model); the "laser"
+// sensor reads and writes 180 beams x 17 cells (A ~ 3,000 traced cells, penetration payload).
 
 #include "dpmap/ParticleFilter.h"
 
@@ -54,6 +54,9 @@ class SonarLike : public SensorModel<BinaryCell> {
           BinaryCell::kOccupied;
     }
   }
+  // As models::ThesisBinarySonarModel: inserts are recorded and applied tile by tile, and a
+  // cell the particle's map already holds occupied gets no new entry.
+  bool insertsDeltas() const override { return true; }
 };
 
 const GridGeometry kLaserGrid(1.0 / 35);  // 35 cells/m, as in DP-SLAM 0.1.1
