@@ -74,15 +74,15 @@ CompareSetup loadCompareSetup(const std::string& config_path,
   if (!cfg.hasSection("rbpf"))
     throw UserError(config_path + ": no [rbpf] section (MRPT's side of the comparison)");
   c.rbpf = loadRbpfSettings(cfg, config_path);
-  const auto mrpt_opts =
-      loadMrptRbpfOptions(c.rbpf.mrpt_ini_text, c.rbpf.mrpt_section,
-                          c.rbpf.mrpt_config_path.empty() ? config_path : c.rbpf.mrpt_config_path);
-  c.rbpf_particles = mrptParticleCount(mrpt_opts);
-  c.rbpf_resolution_m = mrptGridResolution(mrpt_opts);
+  const MrptRbpfSummary mrpt =
+      describeMrptRbpf(c.rbpf.mrpt_ini_text, c.rbpf.mrpt_section,
+                       c.rbpf.mrpt_config_path.empty() ? config_path : c.rbpf.mrpt_config_path);
+  c.rbpf_particles = mrpt.particles;
+  c.rbpf_resolution_m = mrpt.resolution_m;
   if (!(c.rbpf_resolution_m > 0))
     throw UserError(config_path + " [" + c.rbpf.mrpt_section +
                     "]: the MRPT configuration builds no occupancy grid (occupancyGrid_count)");
-  c.mrpt_pf_algorithm = std::to_string(static_cast<int>(mrpt_opts.PF_options.PF_algorithm));
+  c.mrpt_pf_algorithm = std::to_string(mrpt.pf_algorithm);
 
   c.gt = loadGroundTruth(cfg, config_path);
   c.title = cfg.getString("compare", "title", fs::path(config_path).stem().string());

@@ -2,8 +2,10 @@
 
 #include "app/FileUtil.h"
 
+#include <mrpt/bayes/CParticleFilter.h>
 #include <mrpt/config/CConfigFileMemory.h>
 #include <mrpt/maps/COccupancyGridMap2D.h>
+#include <mrpt/maps/TMetricMapInitializer.h>
 #include <mrpt/obs/CActionCollection.h>
 #include <mrpt/obs/CObservation2DRangeScan.h>
 #include <mrpt/obs/CObservationRange.h>
@@ -42,29 +44,30 @@ std::string mrptErrorMessage(const std::exception& e) {
   return b == std::string::npos ? std::string("unknown MRPT error") : msg.substr(b);
 }
 
-mrpt::slam::CMetricMapBuilderRBPF::TConstructionOptions loadMrptRbpfOptions(
-    const std::string& ini_text, const std::string& section, const std::string& origin) {
+MrptRbpfSummary describeMrptRbpf(const std::string& ini_text, const std::string& section,
+                                 const std::string& origin) {
   mrpt::config::CConfigFileMemory ini(ini_text);
   if (!ini.sectionExists(section))
     throw UserError(origin + ": no [" + section + "] section (MRPT rbpf-slam configuration)");
-  mrpt::slam::CMetricMapBuilderRBPF::TConstructionOptions o;
+  mrpt::bayes::CParticleFilter::TParticleFilterOptions pf;
+  mrpt::maps::TSetOfMetricMapInitializers maps;
   try {
-    o.loadFromConfigFile(ini, section);
+    pf.loadFromConfigFile(ini, section);
+    maps.loadFromConfigFile(ini, section);
   } catch (const std::exception& e) {
     throw UserError(origin + " [" + section +
                     "]: MRPT rejects the RBPF configuration: " + mrptErrorMessage(e));
   }
-  if (o.PF_options.sampleSize < 1)
-    throw UserError(origin + " [" + section + "] sampleSize: must be >= 1");
-  return o;
+  if (pf.sampleSize < 1) throw UserError(origin + " [" + section + "] sampleSize: must be >= 1");
+  MrptRbpfSummary d;
+  d.particles = pf.sampleSize;
+  d.resolution_m = gridResolution(maps);
+  d.pf_algorithm = static_cast<int>(pf.PF_algorithm);
+  return d;
 }
 
-std::size_t mrptParticleCount(const mrpt::slam::CMetricMapBuilderRBPF::TConstructionOptions& o) {
-  return o.PF_options.sampleSize;
-}
-
-double mrptGridResolution(const mrpt::slam::CMetricMapBuilderRBPF::TConstructionOptions& o) {
-  for (const auto& m : o.mapsInitializers) {
+double gridResolution(const mrpt::maps::TSetOfMetricMapInitializers& maps) {
+  for (const auto& m : maps) {
     const auto* g = dynamic_cast<const mrpt::maps::COccupancyGridMap2D::TMapDefinition*>(m.get());
     if (g) return g->resolution;
   }
@@ -151,9 +154,10 @@ RbpfSettings loadRbpfSettings(Config& cfg, const std::string& config_path) {
     for (const auto& sec : secs) cfg.markSectionUsed(sec);
     s.mrpt_ini_text = sectionsText(cfg, secs);
   }
-  // Let MRPT check it now, so a bad value stops the run before the log is read.
-  loadMrptRbpfOptions(s.mrpt_ini_text, s.mrpt_section,
-                      s.mrpt_config_path.empty() ? cfg.origin() : s.mrpt_config_path);
+  // Let MRPT check it now, so a bad value stops the run before the log is read (dpslam-rbpf
+  // then loads the rest of the options, the map-PDF's prediction settings, the same way).
+  describeMrptRbpf(s.mrpt_ini_text, s.mrpt_section,
+                   s.mrpt_config_path.empty() ? cfg.origin() : s.mrpt_config_path);
   return s;
 }
 

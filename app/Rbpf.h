@@ -1,7 +1,10 @@
 #pragma once
 /// MRPT's stock RBPF-SLAM (mrpt::slam::CMetricMapBuilderRBPF) fed from a dpslam::Log: the
 /// settings of `dpslam rbpf`, the conversion of a log step into MRPT's action and sensory
-/// frame, and the export of MRPT's grid.
+/// frame, and the export of MRPT's grid. Nothing here needs mrpt-slam: the RBPF itself runs in
+/// the helper program `dpslam-rbpf` (app/RbpfMrpt.h, app/RbpfCommand.cpp), so that `dpslam`
+/// does not load mrpt-slam and the ~120 shared libraries it pulls in (about 30 MB of resident
+/// memory in every run).
 ///
 /// The RBPF itself is configured by MRPT's own loader from a standard `rbpf-slam` INI section
 /// (by default [MappingApplication] and its [MappingApplication_*] map sections), so a user's
@@ -13,16 +16,17 @@
 #include "app/MapWriters.h"
 #include "app/RunSupport.h"
 
+#include <mrpt/obs/CActionCollection.h>
 #include <mrpt/obs/CActionRobotMovement2D.h>
 #include <mrpt/obs/CSensoryFrame.h>
-#include <mrpt/slam/CMetricMapBuilderRBPF.h>
 
 #include <string>
 #include <vector>
 
 namespace mrpt::maps {
 class COccupancyGridMap2D;
-}
+class TSetOfMetricMapInitializers;
+}  // namespace mrpt::maps
 
 namespace dpslam {
 
@@ -59,15 +63,22 @@ RbpfSettings loadRbpfSettings(Config& cfg, const std::string& config_path);
 /// The one-line message of an MRPT exception (its "Message:" line, without the trace).
 std::string mrptErrorMessage(const std::exception& e);
 
-/// MRPT's RBPF options from `ini_text` [section], through MRPT's own loader. Throws UserError
-/// if the section is missing or MRPT rejects it.
-mrpt::slam::CMetricMapBuilderRBPF::TConstructionOptions loadMrptRbpfOptions(
-    const std::string& ini_text, const std::string& section, const std::string& origin);
+/// What an MRPT rbpf-slam configuration asks for, known before MRPT runs.
+struct MrptRbpfSummary {
+  std::size_t particles = 0;  ///< PF_options.sampleSize
+  double resolution_m = 0;    ///< of its first occupancy grid; 0 if it builds none
+  int pf_algorithm = 0;       ///< PF_options.PF_algorithm (mrpt::bayes::CParticleFilter)
+};
 
-/// The number of particles and grid resolution MRPT will use with these options (0 if the
-/// config has no occupancy grid).
-std::size_t mrptParticleCount(const mrpt::slam::CMetricMapBuilderRBPF::TConstructionOptions& o);
-double mrptGridResolution(const mrpt::slam::CMetricMapBuilderRBPF::TConstructionOptions& o);
+/// Reads `ini_text` [section] with MRPT's own loaders of the two parts of the RBPF options that
+/// live outside mrpt-slam: the particle filter's options and the map initialisers (the same
+/// calls CMetricMapBuilderRBPF::TConstructionOptions::loadFromConfigFile makes first). Throws
+/// UserError if the section is missing, MRPT rejects it or sampleSize < 1.
+MrptRbpfSummary describeMrptRbpf(const std::string& ini_text, const std::string& section,
+                                 const std::string& origin);
+
+/// The resolution of the first occupancy grid the initialisers build, or 0.
+double gridResolution(const mrpt::maps::TSetOfMetricMapInitializers& maps);
 
 /// MRPT's observations of one log step, stamped `step.timestamp_s`:
 ///  - laser: one CObservation2DRangeScan (symmetric about the sensor axis; the sensor yaw

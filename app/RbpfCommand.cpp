@@ -12,6 +12,7 @@
 #include "app/LogReader.h"
 #include "app/MapWriters.h"
 #include "app/Rbpf.h"
+#include "app/RbpfMrpt.h"
 #include "app/RunSupport.h"
 #include "app/TrajectoryIO.h"
 

@@ -1,14 +1,11 @@
 // dpslam: DP-SLAM for mobile robots. This file only dispatches subcommands and turns errors
 // into one-line messages with a non-zero exit code.
 
+#include "app/CommandMain.h"
 #include "app/Commands.h"
-#include "app/Config.h"
-
-#include <malloc.h>
 
 #include <cstdio>
 #include <cstring>
-#include <exception>
 #include <string>
 
 namespace {
@@ -19,12 +16,17 @@ struct CommandEntry {
   const char* summary;
 };
 
+// `dpslam rbpf` is the helper program dpslam-rbpf (app/rbpf_main.cpp): it alone loads mrpt-slam.
+int rbpfInHelper(const dpslam::Args& args) {
+  dpslam::execHelperProgram("dpslam-rbpf", args);
+}
+
 const CommandEntry kCommands[] = {
     {"run", dpslam::runCommand, "run DP-SLAM on a log and write map, trajectory and stats"},
     {"simulate", dpslam::simulateCommand,
      "drive the simulated robot through a world and write a rawlog with ground truth"},
     {"eval", dpslam::evalCommand, "score a trajectory or a map against ground truth"},
-    {"rbpf", dpslam::rbpfCommand, "MRPT's stock RBPF-SLAM on a log (compare's baseline)"},
+    {"rbpf", rbpfInHelper, "MRPT's stock RBPF-SLAM on a log (compare's baseline)"},
     {"compare", dpslam::compareCommand, "DP-SLAM vs MRPT RBPF on one log: report.md/html"},
     {"batch", dpslam::batchCommand, "run an experiment grid in parallel; results.csv, summary.md"},
 };
@@ -40,26 +42,15 @@ void printHelp() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // One malloc arena for all threads: the map's cells are allocated by whichever thread writes
-  // their tile, and a second arena kept ~12 MB more resident on loop5 at 2 threads, no faster.
-  mallopt(M_ARENA_MAX, 1);
+  dpslam::configureMalloc();
   if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
     printHelp();
     return argc < 2 ? 2 : 0;
   }
   const std::string name = argv[1];
-  for (const auto& c : kCommands) {
-    if (name != c.name) continue;
-    try {
-      return c.fn(dpslam::Args(argv + 2, argv + argc));
-    } catch (const dpslam::UserError& e) {
-      std::fprintf(stderr, "dpslam %s: error: %s\n", c.name, e.what());
-      return 1;
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "dpslam %s: error: %s\n", c.name, e.what());
-      return 1;
-    }
-  }
+  for (const auto& c : kCommands)
+    if (name == c.name)
+      return dpslam::runSubcommand(c.name, c.fn, dpslam::Args(argv + 2, argv + argc));
   std::fprintf(stderr, "dpslam: unknown command '%s' (try 'dpslam --help')\n", name.c_str());
   return 2;
 }

@@ -4,7 +4,9 @@
 #include "app/Rbpf.h"
 #include "app/Config.h"
 #include "app/Plot.h"
+#include "app/RbpfMrpt.h"
 
+#include <mrpt/config/CConfigFileMemory.h>
 #include <mrpt/maps/COccupancyGridMap2D.h>
 #include <mrpt/obs/CActionRobotMovement2D.h>
 #include <mrpt/obs/CObservation2DRangeScan.h>
@@ -13,7 +15,10 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -151,6 +156,83 @@ TEST(Rbpf, StockMrptConfigLoadsThroughMrptsOwnLoader) {
     EXPECT_EQ(w.find('\n'), std::string::npos) << w;
     EXPECT_NE(w.find("x.ini [MappingApplication]: MRPT rejects"), std::string::npos) << w;
   }
+}
+
+TEST(Rbpf, SummaryWithoutMrptSlamAgreesWithTheWholeOptions) {
+  // `dpslam compare` describes the MRPT config without mrpt-slam (describeMrptRbpf); the helper
+  // dpslam-rbpf then loads the whole options. Both must read the same particles and grid.
+  const std::string stock =
+      "/usr/share/mrpt/config_files/rbpf-slam/gridmapping_optimal_sampling.ini";
+  if (!std::filesystem::exists(stock)) GTEST_SKIP() << "mrpt-apps not installed";
+  std::ifstream in(stock);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  for (const bool modified : {false, true}) {
+    if (modified) {  // other particles, algorithm and resolution, as a user's config would set
+      mrpt::config::CConfigFileMemory ini(text);
+      ini.write("MappingApplication", "sampleSize", "9");
+      ini.write("MappingApplication", "PF_algorithm", "0");
+      ini.write("MappingApplication_occupancyGrid_00_creationOpts", "resolution", "0.15");
+      ini.getContent(text);
+    }
+    const MrptRbpfSummary d = describeMrptRbpf(text, "MappingApplication", stock);
+    const auto o = loadMrptRbpfOptions(text, "MappingApplication", stock);
+    EXPECT_EQ(d.particles, mrptParticleCount(o));
+    EXPECT_EQ(d.resolution_m, mrptGridResolution(o));
+    EXPECT_EQ(d.pf_algorithm, static_cast<int>(o.PF_options.PF_algorithm));
+    EXPECT_EQ(d.particles, modified ? 9u : 25u);
+    EXPECT_NEAR(d.resolution_m, modified ? 0.15 : 0.07, 1e-6);
+    EXPECT_EQ(d.pf_algorithm, modified ? 0 : 3);
+  }
+  EXPECT_THROW(describeMrptRbpf(text, "NoSuchSection", stock), UserError);
+  EXPECT_THROW(
+      describeMrptRbpf("[MappingApplication]\nsampleSize = 0\n", "MappingApplication", "x.ini"),
+      UserError);
+}
+
+std::string loadedLibraries(const std::string& program) {
+  // What the dynamic loader maps for the program, without running it (what ldd prints).
+  const std::string out = (std::filesystem::temp_directory_path() / "dpslam_libs.txt").string();
+  const std::string cmd = "LD_TRACE_LOADED_OBJECTS=1 " + program + " > " + out + " 2>&1";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::ifstream f(out);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  std::filesystem::remove(out);
+  return ss.str();
+}
+
+TEST(Rbpf, OnlyTheHelperProgramLoadsMrptSlam) {
+  // mrpt-slam pulls in ~120 shared libraries (~30 MB resident) that DP-SLAM never uses: dpslam
+  // must not load it; its helper dpslam-rbpf, which `dpslam rbpf` executes, does.
+  const std::filesystem::path dpslam = DPSLAM_BINARY;
+  const std::string main_libs = loadedLibraries(dpslam.string());
+  const std::string helper_libs = loadedLibraries((dpslam.parent_path() / "dpslam-rbpf").string());
+  EXPECT_NE(main_libs.find("libmrpt-obs"), std::string::npos) << main_libs;
+  EXPECT_EQ(main_libs.find("libmrpt-slam"), std::string::npos);
+  EXPECT_NE(helper_libs.find("libmrpt-slam"), std::string::npos) << helper_libs;
+}
+
+TEST(Rbpf, MissingHelperProgramIsAOneLineError) {
+  // dpslam copied alone somewhere: `dpslam rbpf` says which program is missing.
+  const auto dir = std::filesystem::temp_directory_path() / "dpslam_alone";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  std::filesystem::copy_file(DPSLAM_BINARY, dir / "dpslam");
+  const std::string err = (dir / "err.txt").string();
+  const std::string cmd = (dir / "dpslam").string() + " rbpf x.ini 2> " + err;
+  const int status = std::system(cmd.c_str());
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 1) << status;
+  std::ifstream f(err);
+  std::string line, rest;
+  std::getline(f, line);
+  EXPECT_FALSE(std::getline(f, rest)) << "more than one line: " << rest;
+  EXPECT_NE(line.find("dpslam rbpf: error: cannot run the helper program " +
+                      (dir / "dpslam-rbpf").string() + ": No such file or directory"),
+            std::string::npos)
+      << line;
+  std::filesystem::remove_all(dir);
 }
 
 // With [rbpf] mrpt_config, keys of the config's own MRPT sections (a --set, a batch parameter)
