@@ -6,6 +6,7 @@
 
 #include "app/ChildProcess.h"
 #include "app/CommandArgs.h"
+#include "app/CommandMain.h"
 #include "app/Commands.h"
 #include "app/CompareSetup.h"
 #include "app/Config.h"
@@ -137,9 +138,11 @@ int compareCommand(const Args& args) {
   ensureDirectory(work);
   try {
     const std::string self = selfExecutable();
-    // What any dpslam process holds before doing anything (shared libraries mapped): the floor
-    // of both peaks below.
+    // What each program holds before doing anything (shared libraries mapped): the floor of
+    // its method's peak below. MRPT's RBPF runs in the helper dpslam-rbpf (mrpt-slam).
     const ChildResult idle = runChild({self, "--help"}, "/dev/null", "");
+    const ChildResult idle_rbpf =
+        runChild({helperProgramPath("dpslam-rbpf"), "--help"}, "/dev/null", "");
     std::vector<MethodResult> results(2);
     results[0].key = "dpslam";
     results[0].name = "DP-SLAM";
@@ -393,8 +396,10 @@ int compareCommand(const Args& args) {
         "`ru_maxrss` also counts, for the instant between `fork` and `exec`, the pages the "
         "child shares with this (lean) parent; an idle dpslam process (`dpslam --help`) peaks at " +
             num(idle.max_rss_mb, "%.1f") +
-            " MiB here (shared libraries: MRPT, OpenCV, OctoMap), a floor included in both "
-            "peaks.",
+            " MiB here (shared libraries: MRPT, OpenCV, OctoMap), a floor included in DP-SLAM's "
+            "peak; MRPT's RBPF runs in the helper program `dpslam-rbpf` (which `dpslam rbpf` "
+            "executes), whose idle peak, with mrpt-slam's libraries, is " +
+            num(idle_rbpf.max_rss_mb, "%.1f") + " MiB.",
         "Process wall time includes reading the log and writing the outputs; filter wall time "
         "and time per step are measured inside the child around the filter loop.",
         "DP-SLAM: the whole map of every particle, stored through the ancestry tree; MRPT RBPF: "
@@ -419,7 +424,9 @@ int compareCommand(const Args& args) {
 
     Json cj = Json::object();
     cj.set("config", a.config).set("log", c.run.log_path).set("steps", log.steps.size());
-    cj.set("sensor", rs.sensor).set("idle_process_max_rss_mb", idle.max_rss_mb);
+    cj.set("sensor", rs.sensor)
+        .set("idle_process_max_rss_mb", idle.max_rss_mb)
+        .set("idle_rbpf_process_max_rss_mb", idle_rbpf.max_rss_mb);
     for (const auto& m : results) {
       Json mj = toJson(m.metrics);
       mj.set("process_wall_s", m.child.wall_s)

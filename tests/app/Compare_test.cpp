@@ -170,7 +170,8 @@ TEST(Compare, RunsBothMethodsAndReportsWhatAnIndependentEvaluationFinds) {
     EXPECT_GT(jnum(j, std::string(m) + ".process_wall_s"), 0);
     EXPECT_GT(jnum(j, std::string(m) + ".cpu_s"), 0);
     EXPECT_GE(jnum(j, std::string(m) + ".rusage_max_rss_mb"),
-              0.9 * jnum(j, "idle_process_max_rss_mb"));
+              0.9 * jnum(j, std::string(m) == "dpslam" ? "idle_process_max_rss_mb"
+                                                       : "idle_rbpf_process_max_rss_mb"));
     EXPECT_GT(jnum(j, std::string(m) + ".rusage_max_rss_mb"), 20);
     EXPECT_NEAR(jnum(j, std::string(m) + ".summary.peak_rss_mb"),
                 jnum(j, std::string(m) + ".rusage_max_rss_mb"),
