@@ -5,6 +5,7 @@
 #include "app/Config.h"
 #include "app/Plot.h"
 #include "app/RbpfMrpt.h"
+#include "tests/app/TestFiles.h"
 
 #include <mrpt/config/CConfigFileMemory.h>
 #include <mrpt/maps/COccupancyGridMap2D.h>
@@ -25,6 +26,9 @@
 
 namespace dpslam {
 namespace {
+
+const char* const kStockMrptConfig =
+    "/usr/share/mrpt/config_files/rbpf-slam/gridmapping_optimal_sampling.ini";
 
 LogStep sonarStep() {
   LogStep s;
@@ -135,18 +139,15 @@ TEST(Rbpf, LaserScanIsSymmetricAboutTheSensorAxis) {
 }
 
 TEST(Rbpf, StockMrptConfigLoadsThroughMrptsOwnLoader) {
-  const std::string stock =
-      "/usr/share/mrpt/config_files/rbpf-slam/gridmapping_optimal_sampling.ini";
+  const std::string stock = kStockMrptConfig;
   if (!std::filesystem::exists(stock)) GTEST_SKIP() << "mrpt-apps not installed";
-  std::ifstream in(stock);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const auto o = loadMrptRbpfOptions(ss.str(), "MappingApplication", stock);
+  const std::string text = test::slurp(stock);
+  const auto o = loadMrptRbpfOptions(text, "MappingApplication", stock);
   EXPECT_EQ(mrptParticleCount(o), 25u);
   EXPECT_NEAR(mrptGridResolution(o), 0.07, 1e-6);
   EXPECT_EQ(o.PF_options.PF_algorithm, mrpt::bayes::CParticleFilter::pfAuxiliaryPFOptimal);
   EXPECT_NEAR(o.insertionLinDistance, 1.0, 1e-6);
-  EXPECT_THROW(loadMrptRbpfOptions(ss.str(), "NoSuchSection", stock), UserError);
+  EXPECT_THROW(loadMrptRbpfOptions(text, "NoSuchSection", stock), UserError);
   // A key MRPT requires, missing: MRPT's own one-line message, not its stack trace.
   try {
     loadMrptRbpfOptions("[MappingApplication]\nsampleSize = 5\n", "MappingApplication", "x.ini");
@@ -161,13 +162,9 @@ TEST(Rbpf, StockMrptConfigLoadsThroughMrptsOwnLoader) {
 TEST(Rbpf, SummaryWithoutMrptSlamAgreesWithTheWholeOptions) {
   // `dpslam compare` describes the MRPT config without mrpt-slam (describeMrptRbpf); the helper
   // dpslam-rbpf then loads the whole options. Both must read the same particles and grid.
-  const std::string stock =
-      "/usr/share/mrpt/config_files/rbpf-slam/gridmapping_optimal_sampling.ini";
+  const std::string stock = kStockMrptConfig;
   if (!std::filesystem::exists(stock)) GTEST_SKIP() << "mrpt-apps not installed";
-  std::ifstream in(stock);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string text = ss.str();
+  std::string text = test::slurp(stock);
   for (const bool modified : {false, true}) {
     if (modified) {  // other particles, algorithm and resolution, as a user's config would set
       mrpt::config::CConfigFileMemory ini(text);
@@ -193,14 +190,13 @@ TEST(Rbpf, SummaryWithoutMrptSlamAgreesWithTheWholeOptions) {
 
 std::string loadedLibraries(const std::string& program) {
   // What the dynamic loader maps for the program, without running it (what ldd prints).
-  const std::string out = (std::filesystem::temp_directory_path() / "dpslam_libs.txt").string();
-  const std::string cmd = "LD_TRACE_LOADED_OBJECTS=1 " + program + " > " + out + " 2>&1";
+  const auto dir = test::scratchDir("rbpf_", "libs");
+  const std::string cmd =
+      "LD_TRACE_LOADED_OBJECTS=1 " + program + " > " + (dir / "libs.txt").string() + " 2>&1";
   EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
-  std::ifstream f(out);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  std::filesystem::remove(out);
-  return ss.str();
+  const std::string libs = test::slurp(dir / "libs.txt");
+  std::filesystem::remove_all(dir);
+  return libs;
 }
 
 TEST(Rbpf, OnlyTheHelperProgramLoadsMrptSlam) {
@@ -216,15 +212,13 @@ TEST(Rbpf, OnlyTheHelperProgramLoadsMrptSlam) {
 
 TEST(Rbpf, MissingHelperProgramIsAOneLineError) {
   // dpslam copied alone somewhere: `dpslam rbpf` says which program is missing.
-  const auto dir = std::filesystem::temp_directory_path() / "dpslam_alone";
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
+  const auto dir = test::scratchDir("rbpf_", "alone");
   std::filesystem::copy_file(DPSLAM_BINARY, dir / "dpslam");
   const std::string err = (dir / "err.txt").string();
   const std::string cmd = (dir / "dpslam").string() + " rbpf x.ini 2> " + err;
   const int status = std::system(cmd.c_str());
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 1) << status;
-  std::ifstream f(err);
+  std::istringstream f(test::slurp(err));
   std::string line, rest;
   std::getline(f, line);
   EXPECT_FALSE(std::getline(f, rest)) << "more than one line: " << rest;
@@ -238,8 +232,7 @@ TEST(Rbpf, MissingHelperProgramIsAOneLineError) {
 // With [rbpf] mrpt_config, keys of the config's own MRPT sections (a --set, a batch parameter)
 // override the file's key by key; the file's other keys stay.
 TEST(Rbpf, MrptConfigFileKeysAreOverriddenByTheConfigsSections) {
-  const std::string stock =
-      "/usr/share/mrpt/config_files/rbpf-slam/gridmapping_optimal_sampling.ini";
+  const std::string stock = kStockMrptConfig;
   if (!std::filesystem::exists(stock)) GTEST_SKIP() << "mrpt-apps not installed";
   Config cfg = Config::fromText("[input]\nlog = x.rawlog\n[rbpf]\nmrpt_config = " + stock +
                                     "\nmotion_section = m\n[m]\nmodel = thrun\n",
