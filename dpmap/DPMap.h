@@ -211,7 +211,13 @@ class DPMap final : private PruneListener {
       run(0);
     }
     finishLanes(n_lanes);
-    // Cell lists in tile order, as one thread would have appended them.
+    // Cell lists in tile order, as one thread would have appended them, each allocated once
+    // at its size (grown by doubling, they held some 7 MB more on loop5).
+    created_per_node_.assign(nodes.size(), 0);
+    for (std::size_t q = 0; q < n_ops; ++q)
+      if (created_[q]) ++created_per_node_[order_[q]->particle];
+    for (std::size_t i = 0; i < nodes.size(); ++i)
+      tree_.node(nodes[i]).cells.reserve(created_per_node_[i]);
     for (std::size_t q = 0; q < n_ops; ++q)
       if (created_[q]) tree_.node(nodes[order_[q]->particle]).cells.push_back(order_[q]->cell);
   }
@@ -620,7 +626,8 @@ class DPMap final : private PruneListener {
   std::vector<std::size_t> bucket_start_;  // applyDeltas scratch
   std::vector<const DeltaOp<Cell>*> order_;
   std::vector<std::size_t> cut_;
-  std::vector<uint8_t> created_;  // applyDeltas: order_[q] created its node's entry
+  std::vector<uint8_t> created_;               // applyDeltas: order_[q] created its node's entry
+  std::vector<std::size_t> created_per_node_;  // applyDeltas: entries created per node
   std::vector<Lane> lanes_;
   // Pruning scratch, by node id: deleted or merged away in prune number `prune_stamp_` (with
   // the survivor in alias_, kNoNode if deleted).

@@ -1,5 +1,6 @@
 #include "models/SensorModels.h"
 
+#include "models/CellSums.h"
 #include "models/RayTrace.h"
 
 #include <algorithm>
@@ -166,7 +167,12 @@ void PenetrationModel::insert(const dpmap::Pose2& pose,
                               dpmap::MapUpdate<dpmap::PenetrationCell>& map) const {
   // Every ray of a cone ends at the reading: each end cell gets a full stop. Only one of them
   // holds the obstacle; later beams passing through the others add to their d and clear them.
-  const float stop_share = 1.0f;
+  // The scan's contributions are summed per cell first and each cell is written once.
+  struct Sum {
+    double d_m = 0, h = 0;
+  };
+  thread_local CellSums<Sum> sums;  // insert() runs in the filter's threads at once
+  sums.clear();
   const double pc = std::cos(pose.theta_rad), ps = std::sin(pose.theta_rad);
   for (std::size_t i = 0; i < scan_.beams.size(); i += o_.beam_stride) {
     const RangeBeam& b = scan_.beams[i];
@@ -179,12 +185,17 @@ void PenetrationModel::insert(const dpmap::Pose2& pose,
       double wx, wy, wc, ws;
       rays_[i * rays_per_beam_ + k].place(pose, pc, ps, wx, wy, wc, ws);
       traceRay(grid_, wx, wy, wc, ws, length, [&](dpmap::CellIndex c, double t0, double t1) {
-        dpmap::PenetrationCell& cell = map.cell(c);
-        cell.d_m += static_cast<float>(t1 - t0);
-        if (!b.no_return && t1 >= length) cell.h += stop_share;
+        Sum& sum = sums.at(c);
+        sum.d_m += t1 - t0;
+        if (!b.no_return && t1 >= length) sum.h += 1.0;  // the stop
         return true;
       });
     }
+  }
+  for (const auto& [c, sum] : sums.items()) {
+    dpmap::PenetrationCell& cell = map.cell(c);
+    cell.d_m += static_cast<float>(sum.d_m);
+    cell.h += static_cast<float>(sum.h);
   }
 }
 

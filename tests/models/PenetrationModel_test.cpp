@@ -1,12 +1,16 @@
 // The penetration model's quick score (pre-scoring): the same per-beam sum over a subset of
-// the beams, and a ranking of poses that agrees with the full score on a real map.
+// the beams, and a ranking of poses that agrees with the full score on a real map. Its insert:
+// each cell written once, with the sum of what every ray crossing it adds.
 
 #include "dpmap/DPMap.h"
+#include "models/RayTrace.h"
 #include "models/SensorModels.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
+#include <vector>
 
 namespace dpslam::models {
 namespace {
@@ -77,6 +81,76 @@ TEST(PenetrationModel, QuickScoreRanksPosesLikeTheFullScore) {
                                   dpmap::Pose2{0.1, 0.3, 0}, dpmap::Pose2{0.1, 0, 0.3}}) {
     EXPECT_GT(at_truth, m.quickLogLikelihood(off, view)) << off.x_m << " " << off.y_m;
     EXPECT_GT(m.logLikelihood(truth, view), m.logLikelihood(off, view));
+  }
+}
+
+// Records every cell() call of an insert.
+class CountingUpdate final : public dpmap::MapUpdate<dpmap::PenetrationCell> {
+ public:
+  dpmap::PenetrationCell& cell(dpmap::CellIndex c, bool* was_unknown) override {
+    if (was_unknown) *was_unknown = !cells.count(c);
+    ++calls[c];
+    order.push_back(c);
+    return cells[c];
+  }
+  std::map<dpmap::CellIndex, dpmap::PenetrationCell> cells;
+  std::map<dpmap::CellIndex, int> calls;
+  std::vector<dpmap::CellIndex> order;
+};
+
+// What the insert must add, traced ray by ray (the robot at heading 0, so a ray's direction is
+// the model's own cosine and sine): d = the length of all rays in the cell, h = the rays that
+// end in it on a return.
+struct NaiveInsert {
+  std::map<dpmap::CellIndex, double> d, h;
+  std::vector<dpmap::CellIndex> first_order;
+};
+NaiveInsert naiveInsert(const RangeScanData& scan, const PenetrationOptions& o, double x, double y,
+                        int rays) {
+  NaiveInsert out;
+  const dpmap::GridGeometry grid(o.resolution_m);
+  for (const RangeBeam& b : scan.beams) {
+    const double length = b.no_return ? std::min(scan.max_range_m, o.no_return_trace_m) : b.range_m;
+    for (int i = 0; i < rays; ++i) {
+      const double off = rays == 1 ? 0.0 : scan.cone_aperture_rad * (-0.5 + (i + 0.5) / rays);
+      const double dir = b.origin.theta_rad + off;
+      traceRay(grid, x, y, std::cos(dir), std::sin(dir), length,
+               [&](dpmap::CellIndex c, double t0, double t1) {
+                 if (!out.d.count(c)) out.first_order.push_back(c);
+                 out.d[c] += t1 - t0;
+                 out.h[c] += (!b.no_return && t1 >= length) ? 1.0 : 0.0;
+                 return true;
+               });
+    }
+  }
+  return out;
+}
+
+TEST(PenetrationModel, InsertWritesEachCellOnceWithTheSumOfItsRays) {
+  const dpmap::Pose2 pose{0.37, -0.21, 0};
+  for (const bool cone : {false, true}) {
+    RangeScanData scan = roomScan(pose, 2.0);
+    scan.beams[5].no_return = true;  // traced free up to no_return_trace_m, no stop
+    PenetrationOptions o;
+    o.resolution_m = 0.05;
+    o.no_return_trace_m = 1.5;
+    if (cone) {  // a sonar: five rays across each 25-degree cone, crossing near the sensor
+      scan.cone_aperture_rad = 0.436;
+      o.cone_rays = 5;
+    }
+    CountingUpdate update;
+    PenetrationModel(o, scan).insert(pose, update);
+    const NaiveInsert want = naiveInsert(scan, o, pose.x_m, pose.y_m, cone ? 5 : 1);
+    ASSERT_EQ(update.cells.size(), want.d.size()) << "cone " << cone;
+    EXPECT_EQ(update.order, want.first_order);  // once per cell, in first-crossed order
+    std::size_t repeated_visits = 0;
+    for (const auto& [c, cell] : update.cells) {
+      EXPECT_EQ(update.calls[c], 1);
+      EXPECT_NEAR(cell.d_m, want.d.at(c), 1e-5);
+      EXPECT_EQ(cell.h, static_cast<float>(want.h.at(c)));
+    }
+    for (const auto& [c, d] : want.d) repeated_visits += d > o.resolution_m * 1.5;
+    EXPECT_GT(repeated_visits, 0u);  // rays do share cells here, so the sums are exercised
   }
 }
 
