@@ -122,12 +122,14 @@ class DPMap final : private PruneListener {
     return s.entries.back().value;
   }
 
-  /// Applies recorded insert deltas: ops[i] are the deltas of node nodes[i] (a fresh node that
-  /// has not written yet). The result is that of nodes[0], nodes[1], ... each writing its ops
-  /// in order through write() and Cell::addDelta; the work is done tile by tile, so each cell's
-  /// entries are visited once for all nodes while they are in cache. With a pool, runs of whole
-  /// tiles go to its threads (a cell belongs to one tile, so to one thread); each thread's cell
-  /// lists are appended in tile order, so the map is the same for any number of threads.
+  /// Applies recorded insert deltas: ops[i] are the deltas of node nodes[i], distinct leaves of
+  /// the tree (fresh nodes, or particles a prune merged with their parent: their entries then
+  /// take the deltas in place). The result is that of nodes[0], nodes[1], ... each writing its
+  /// ops in order through write() and Cell::addDelta; the work is done tile by tile, so each
+  /// cell's entries are visited once for all nodes while they are in cache. With a pool, runs
+  /// of whole tiles go to its threads (a cell belongs to one tile, so to one thread); each
+  /// thread's cell lists are appended in tile order, so the map is the same for any number of
+  /// threads.
   void applyDeltas(const std::vector<NodeId>& nodes,
                    const std::vector<std::vector<DeltaOp<Cell>>>& ops, ThreadPool* pool = nullptr) {
     if (nodes.size() != ops.size()) throw InvalidArgument("DPMap::applyDeltas: sizes differ");
@@ -135,9 +137,17 @@ class DPMap final : private PruneListener {
     writer_ = kNoNode;
     int64_t tx0 = INT64_MAX, ty0 = INT64_MAX, tx1 = INT64_MIN, ty1 = INT64_MIN;
     std::size_t n_ops = 0;
+    if (listed_.size() < tree_.capacity()) listed_.resize(tree_.capacity(), 0);
+    if (++listed_stamp_ == 0) {
+      std::fill(listed_.begin(), listed_.end(), 0);
+      listed_stamp_ = 1;
+    }
     for (std::size_t i = 0; i < nodes.size(); ++i) {
-      if (!tree_.valid(nodes[i]) || !tree_.node(nodes[i]).cells.empty())
-        throw InvalidArgument("DPMap::applyDeltas: nodes must be fresh, valid nodes");
+      // Leaves: no node reads through another's entries while they change.
+      if (!tree_.valid(nodes[i]) || !tree_.node(nodes[i]).children.empty() ||
+          listed_[nodes[i]] == listed_stamp_)
+        throw InvalidArgument("DPMap::applyDeltas: nodes must be distinct, valid leaves");
+      listed_[nodes[i]] = listed_stamp_;
       for (const auto& op : ops[i]) {
         if (op.particle != i) throw InvalidArgument("DPMap::applyDeltas: ops[i] must be node i's");
         tx0 = std::min<int64_t>(tx0, op.cell.x >> Grid::kTileBits);
@@ -212,14 +222,23 @@ class DPMap final : private PruneListener {
     }
     finishLanes(n_lanes);
     // Cell lists in tile order, as one thread would have appended them, each allocated once
-    // at its size (grown by doubling, they held some 7 MB more on loop5).
+    // at its size (grown by doubling, they held some 25 MB more on loop5).
     created_per_node_.assign(nodes.size(), 0);
     for (std::size_t q = 0; q < n_ops; ++q)
       if (created_[q]) ++created_per_node_[order_[q]->particle];
-    for (std::size_t i = 0; i < nodes.size(); ++i)
-      tree_.node(nodes[i]).cells.reserve(created_per_node_[i]);
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      auto& cells = tree_.node(nodes[i]).cells;
+      cells.reserve(cells.size() + created_per_node_[i]);
+    }
     for (std::size_t q = 0; q < n_ops; ++q)
       if (created_[q]) tree_.node(nodes[order_[q]->particle]).cells.push_back(order_[q]->cell);
+  }
+
+  /// Sorts the cells written since the last prune into the ancestry index, so that reads do not
+  /// look through their unsorted tails (the filter calls it after a step's writes).
+  void indexWrites() {
+    if (!indexFresh()) rebuildIndex();
+    sortDirtyCells();
   }
 
   /// Rebuilds the ancestry index if the tree's structure changed. Call before parallel reads.
@@ -349,12 +368,20 @@ class DPMap final : private PruneListener {
   /// caller lists the cell for the node).
   bool applyOne(NodeId node, const DeltaOp<Cell>& op, Lane& lane, bool use_memo) {
     Slot& s = grid_.at(op.cell);
-    // Ops of one node arrive together per tile: its entry, if any, is the cell's last one.
+    // Ops of one node arrive together per tile: an entry it created here is the cell's last.
     if (s.entries.size() > s.sorted && s.entries.back().node == node) {
       Cell::addDelta(s.entries.back().value, op.delta);
       return false;
     }
-    const NodeId parent = tree_.node(node).parent;
+    const AncestryNode& n = tree_.node(node);
+    // A node with entries from earlier steps (a particle merged with its parent) adds the
+    // delta to its own entry where it has one, as its writes would.
+    if (!n.cells.empty())
+      if (Entry* own = findOwn(s, node)) {
+        Cell::addDelta(own->value, op.delta);
+        return false;
+      }
+    const NodeId parent = n.parent;
     Cell init;
     bool unchanged = false;
     Inherited* memo = use_memo ? &lane.memo[localIndex(op.cell)] : nullptr;
@@ -628,6 +655,8 @@ class DPMap final : private PruneListener {
   std::vector<std::size_t> cut_;
   std::vector<uint8_t> created_;               // applyDeltas: order_[q] created its node's entry
   std::vector<std::size_t> created_per_node_;  // applyDeltas: entries created per node
+  std::vector<uint32_t> listed_;               // applyDeltas: node listed in this call
+  uint32_t listed_stamp_ = 0;
   std::vector<Lane> lanes_;
   // Pruning scratch, by node id: deleted or merged away in prune number `prune_stamp_` (with
   // the survivor in alias_, kNoNode if deleted).

@@ -200,24 +200,33 @@ class ParticleFilter {
     auto t3 = Clock::now();
     st.resample_s = seconds(t2, t3);
 
-    // 5. Update the map: each new particle is a child of its ancestor's node and writes z_t.
-    //    Sensor models that insert deltas are recorded in parallel and applied tile by tile.
+    // 5. Each new particle is a child of its ancestor's node. Keep the ancestry tree minimal
+    //    (thesis §4.1, figure 19) before it writes: the ancestors nobody drew go first, with
+    //    their entries, so the new ones can reuse the room; a particle that is its ancestor's
+    //    only child is merged with it and will write into the ancestor's entries in place.
     old_leaves_.resize(P);
     for (std::size_t i = 0; i < P; ++i) old_leaves_[i] = particles_[i].node;
     next_.resize(P);
+    leaves_.resize(P);
     best_ = 0;
     const double uniform = -std::log(static_cast<double>(P));
     for (std::size_t i = 0; i < P; ++i) {
       const std::size_t j = ancestors_[i];
       const double lw = st.resampled ? uniform : std::log(w_[picks_[i]]);
-      const NodeId node =
+      leaves_[i] =
           map_.tree().addChild(particles_[j / K].node, proposals_[j], lw, generation_, tags_[j]);
-      next_[i] = {proposals_[j], lw, node};
+      next_[i] = {proposals_[j], lw, kNoNode};
       if (w_[picks_[i]] > w_[picks_[best_]]) best_ = i;  // the best surviving candidate
     }
+    map_.prune(old_leaves_, leaves_);
+    for (std::size_t i = 0; i < P; ++i) next_[i].node = leaves_[i];
+    auto t4 = Clock::now();
+    st.prune_s = seconds(t3, t4);
+
+    // 6. Update the map: each particle writes z_t into its node. Sensor models that insert
+    //    deltas are recorded in parallel and applied tile by tile.
     if (insert_deltas) {
       ops_.resize(P);
-      new_nodes_.resize(P);
       pool_.parallelFor(P, [&](std::size_t b, std::size_t e) {
         for (std::size_t i = b; i < e; ++i) {
           const std::size_t j = ancestors_[i];
@@ -226,25 +235,17 @@ class ParticleFilter {
           insert(particles_[j / K].pose, proposals_[j], tags_[j], rec);
         }
       });
-      for (std::size_t i = 0; i < P; ++i) new_nodes_[i] = next_[i].node;
-      map_.applyDeltas(new_nodes_, ops_, &pool_);
+      map_.applyDeltas(leaves_, ops_, &pool_);
     } else {
       for (std::size_t i = 0; i < P; ++i) {
         const std::size_t j = ancestors_[i];
-        NodeMapUpdate<Cell> update(map_, next_[i].node);
+        NodeMapUpdate<Cell> update(map_, leaves_[i]);
         insert(particles_[j / K].pose, proposals_[j], tags_[j], update);
       }
     }
+    map_.indexWrites();
     particles_.swap(next_);
-    auto t4 = Clock::now();
-    st.write_s = seconds(t3, t4);
-
-    // 6. Keep the ancestry tree minimal (thesis §4.1, figure 19).
-    leaves_.resize(P);
-    for (std::size_t i = 0; i < P; ++i) leaves_[i] = particles_[i].node;
-    map_.prune(old_leaves_, leaves_);
-    for (std::size_t i = 0; i < P; ++i) particles_[i].node = leaves_[i];
-    st.prune_s = seconds(t4, Clock::now());
+    st.write_s = seconds(t4, Clock::now());
     st.tree_nodes = map_.tree().size();
     st.map_entries = map_.entryCount();
     return st;
@@ -347,7 +348,7 @@ class ParticleFilter {
   std::vector<uint8_t> selected_;
   std::vector<std::size_t> rank_;
   std::vector<std::size_t> candidates_, picks_, ancestors_;
-  std::vector<NodeId> old_leaves_, leaves_, new_nodes_;
+  std::vector<NodeId> old_leaves_, leaves_;
   std::vector<std::vector<DeltaOp<Cell>>> ops_;
   std::size_t best_ = 0;
   uint64_t generation_ = 0;

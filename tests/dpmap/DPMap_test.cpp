@@ -20,6 +20,9 @@ struct Scenario {
   int generations;
   uint64_t seed;
   std::size_t threads = 1;  // > 1: prune and prepareReads spread their per-cell work
+  // The filter's order: prune right after the new nodes are added, then write (a particle
+  // that is its ancestor's only child then writes into the merged node's entries).
+  bool prune_first = false;
 };
 
 // Random cell payload updates: binary overwrites, penetration accumulates.
@@ -71,6 +74,8 @@ void runOracle(const Scenario& s) {
       next[i] = m.tree().addChild(leaves[anc[i]], {double(g), 0, 0}, 0, uint64_t(g));
       next_oracle[i] = oracle[anc[i]];
     }
+    const std::vector<NodeId> old = leaves;
+    if (s.prune_first) m.prune(old, next);
     // Writes node by node (how sensor models insert), or interleaved across nodes.
     std::vector<std::size_t> order;
     for (std::size_t i = 0; i < s.particles; ++i)
@@ -95,10 +100,13 @@ void runOracle(const Scenario& s) {
       update(v, rng);
       next_oracle[i][c] = v;
     }
-    const std::vector<NodeId> old = leaves;
     leaves = next;
     oracle = next_oracle;
-    m.prune(old, leaves);
+    if (s.prune_first) {
+      if (rng() % 2) m.indexWrites();  // or left to the reads' own index refresh
+    } else {
+      m.prune(old, leaves);
+    }
     ASSERT_EQ(m.tree().checkInvariants(leaves), "") << "generation " << g;
     ASSERT_LE(m.tree().size(), 2 * s.particles - 1);
 
@@ -149,6 +157,13 @@ TEST(DPMapOracle, PerCellWorkOnThreeThreads) {
 TEST(DPMapOracle, SeveralSeeds) {
   for (uint64_t seed = 10; seed < 20; ++seed) runOracle<BinaryCell>({5, 6, 4, 300, seed});
 }
+TEST(DPMapOracle, PrunedBeforeTheWrites) {
+  runOracle<BinaryCell>({3, 8, 6, 1000, 21, 1, true});
+  runOracle<BinaryCell>({17, 12, 10, 300, 22, 1, true});
+  runOracle<PenetrationCell>({7, 10, 12, 800, 23, 1, true});
+  runOracle<PenetrationCell>({1, 6, 5, 500, 24, 1, true});
+  runOracle<PenetrationCell>({17, 80, 120, 40, 25, 3, true});
+}
 
 // applyDeltas (how the filter writes recorded inserts): tile by tile, split across a pool's
 // threads, with siblings sharing what their parent holds at a cell. Every particle's map must
@@ -171,7 +186,7 @@ bool sameValue(const PenetrationCell& a, const PenetrationCell& b) {
 }
 
 template <class Cell>
-void runDeltaOracle(std::size_t threads, uint64_t seed) {
+void runDeltaOracle(std::size_t threads, uint64_t seed, bool prune_first = false) {
   using Oracle = std::map<CellIndex, Cell>;
   const std::size_t P = 12;
   const int region = 90;  // 90 x 90 cells: about 36 tiles of 16 x 16
@@ -218,11 +233,17 @@ void runDeltaOracle(std::size_t threads, uint64_t seed) {
         }
       }
     }
-    m.applyDeltas(next, ops, &pool);
     const std::vector<NodeId> old = leaves;
+    if (prune_first) {  // the filter's order: merged particles take their deltas in place
+      m.prune(old, next);
+      m.applyDeltas(next, ops, &pool);
+      m.indexWrites();
+    } else {
+      m.applyDeltas(next, ops, &pool);
+      m.prune(old, next);
+    }
     leaves = next;
     oracle = next_oracle;
-    m.prune(old, leaves);
     ASSERT_EQ(m.tree().checkInvariants(leaves), "") << "generation " << g;
     m.prepareReads();
     std::size_t entries = 0;
@@ -253,6 +274,12 @@ TEST(DPMapOracle, AppliedDeltasFiveThreads) {
   for (uint64_t seed = 40; seed < 43; ++seed) {
     runDeltaOracle<PenetrationCell>(5, seed);
     runDeltaOracle<BinaryCell>(5, seed + 10);
+  }
+}
+TEST(DPMapOracle, AppliedDeltasAfterThePrune) {
+  for (const std::size_t threads : {1, 2, 5}) {
+    runDeltaOracle<PenetrationCell>(threads, 60 + threads, true);
+    runDeltaOracle<BinaryCell>(threads, 70 + threads, true);
   }
 }
 
@@ -304,6 +331,11 @@ TEST(DPMap, AppliedDeltasMustBelongToTheirNode) {
   std::vector<std::vector<DeltaOp<PenetrationCell>>> ops(1);
   ops[0].push_back({{0, 0}, 1, {1, 0}});  // says particle 1, but it is node a's list
   EXPECT_THROW(m.applyDeltas({a}, ops), InvalidArgument);
+  // Only distinct leaves: no node's entries change under another node's reads.
+  std::vector<std::vector<DeltaOp<PenetrationCell>>> two(2);
+  two[1].push_back({{0, 0}, 1, {1, 0}});
+  EXPECT_THROW(m.applyDeltas({a, a}, two), InvalidArgument);
+  EXPECT_THROW(m.applyDeltas({root, a}, two), InvalidArgument);
 }
 
 TEST(DPMap, TreeAndEntryCountsStayBoundedOver10000Steps) {
