@@ -25,3 +25,8 @@ target_link_libraries(dpslam-rbpf PRIVATE dpslam_rbpf dpslam_warnings)
 # Building dpslam builds its helper too (the README's commands build the target dpslam only
 # when they name one).
 add_dependencies(dpslam dpslam-rbpf)
+
+# `cmake --install build [--prefix DIR]`: both programs into DIR/bin (dpslam finds its helper
+# beside itself).
+include(GNUInstallDirs)
+install(TARGETS dpslam dpslam-rbpf RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
