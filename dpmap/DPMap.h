@@ -203,6 +203,7 @@ class DPMap final : private PruneListener {
     const auto run = [&](std::size_t k) {
       Lane& lane = lanes_[k];
       lane.begin();
+      lane.created.assign(nodes.size(), 0);
       std::size_t lane_tile = SIZE_MAX;
       for (std::size_t q = cut_[k]; q < cut_[k + 1]; ++q) {
         const DeltaOp<Cell>& op = *order_[q];
@@ -211,6 +212,7 @@ class DPMap final : private PruneListener {
           lane.nextTile();
         }
         created_[q] = applyOne(nodes[op.particle], op, lane, true);
+        lane.created[op.particle] += created_[q];
       }
     };
     if (pool && n_lanes > 1) {
@@ -222,13 +224,12 @@ class DPMap final : private PruneListener {
     }
     finishLanes(n_lanes);
     // Cell lists in tile order, as one thread would have appended them, each allocated once
-    // at its size (grown by doubling, they held some 25 MB more on loop5).
-    created_per_node_.assign(nodes.size(), 0);
-    for (std::size_t q = 0; q < n_ops; ++q)
-      if (created_[q]) ++created_per_node_[order_[q]->particle];
+    // at its size (grown by doubling, they held some 7 MB more on loop5).
     for (std::size_t i = 0; i < nodes.size(); ++i) {
+      std::size_t created = 0;
+      for (std::size_t k = 0; k < n_lanes; ++k) created += lanes_[k].created[i];
       auto& cells = tree_.node(nodes[i]).cells;
-      cells.reserve(cells.size() + created_per_node_[i]);
+      cells.reserve(cells.size() + created);
     }
     for (std::size_t q = 0; q < n_ops; ++q)
       if (created_[q]) tree_.node(nodes[order_[q]->particle]).cells.push_back(order_[q]->cell);
@@ -343,6 +344,7 @@ class DPMap final : private PruneListener {
     uint32_t stamp = 0;
     std::vector<Slot*> dirty;
     std::size_t entries = 0;
+    std::vector<std::size_t> created;  // entries created, by index in applyDeltas' nodes
     bool tail_has_indexed = false;
     void begin() {
       memo.resize(std::size_t{Grid::kTileSize} * Grid::kTileSize);
@@ -653,9 +655,8 @@ class DPMap final : private PruneListener {
   std::vector<std::size_t> bucket_start_;  // applyDeltas scratch
   std::vector<const DeltaOp<Cell>*> order_;
   std::vector<std::size_t> cut_;
-  std::vector<uint8_t> created_;               // applyDeltas: order_[q] created its node's entry
-  std::vector<std::size_t> created_per_node_;  // applyDeltas: entries created per node
-  std::vector<uint32_t> listed_;               // applyDeltas: node listed in this call
+  std::vector<uint8_t> created_;  // applyDeltas: order_[q] created its node's entry
+  std::vector<uint32_t> listed_;  // applyDeltas: node listed in this call
   uint32_t listed_stamp_ = 0;
   std::vector<Lane> lanes_;
   // Pruning scratch, by node id: deleted or merged away in prune number `prune_stamp_` (with
