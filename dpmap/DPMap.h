@@ -158,6 +158,7 @@ class DPMap final : private PruneListener {
       n_ops += ops[i].size();
     }
     if (n_ops == 0) return;
+    if (n_ops > UINT32_MAX) throw InvalidArgument("DPMap::applyDeltas: more than 2^32 ops");
     const std::size_t n_lanes = pool ? pool->threads() : 1;
     if (lanes_.size() < n_lanes) lanes_.resize(n_lanes);
     const int64_t w = tx1 - tx0 + 1, h = ty1 - ty0 + 1;
@@ -170,26 +171,57 @@ class DPMap final : private PruneListener {
       finishLanes(1);
       return;
     }
-    // Stable counting sort of the ops by tile, keeping node order within a tile.
+    // Stable counting sort of the ops by tile, keeping node order within a tile: lane k
+    // counts and then places the ops of a contiguous run of nodes, at offsets that put the
+    // runs in node order inside each tile (the same order for any number of lanes).
     const auto bucket = [&](CellIndex c) {
       return static_cast<std::size_t>(((c.y >> Grid::kTileBits) - ty0) * w +
                                       ((c.x >> Grid::kTileBits) - tx0));
     };
-    bucket_start_.assign(static_cast<std::size_t>(w * h) + 1, 0);
-    for (const auto& v : ops)
-      for (const auto& op : v) ++bucket_start_[bucket(op.cell) + 1];
-    for (std::size_t b = 1; b < bucket_start_.size(); ++b) bucket_start_[b] += bucket_start_[b - 1];
-    order_.resize(n_ops);
-    for (std::size_t i = 0; i < ops.size(); ++i)
-      for (const auto& op : ops[i]) order_[bucket_start_[bucket(op.cell)]++] = &op;
-    // Allocate every tile written here (and grow the grid) before the threads start, so that
-    // the slots they reach through grid_.at() already exist and never move.
-    std::size_t tile = SIZE_MAX;
-    for (const DeltaOp<Cell>* op : order_)
-      if (const std::size_t b = bucket(op->cell); b != tile) {
-        tile = b;
-        grid_.at(op->cell);
+    const std::size_t n_buckets = static_cast<std::size_t>(w * h);
+    node_cut_.assign(n_lanes + 1, nodes.size());
+    node_cut_[0] = 0;
+    for (std::size_t i = 0, k = 1, seen = 0; i < nodes.size() && k < n_lanes; ++i) {
+      seen += ops[i].size();
+      while (k < n_lanes && seen * n_lanes >= n_ops * k) node_cut_[k++] = i + 1;
+    }
+    if (hist_.size() < n_lanes) hist_.resize(n_lanes);
+    const auto lanes_do = [&](auto&& f) {
+      if (pool && n_lanes > 1) {
+        pool->parallelFor(n_lanes, [&](std::size_t b, std::size_t e) {
+          for (std::size_t k = b; k < e; ++k) f(k);
+        });
+      } else {
+        for (std::size_t k = 0; k < n_lanes; ++k) f(k);
       }
+    };
+    lanes_do([&](std::size_t k) {
+      auto& hist = hist_[k];
+      hist.assign(n_buckets, 0);
+      for (std::size_t i = node_cut_[k]; i < node_cut_[k + 1]; ++i)
+        for (const auto& op : ops[i]) ++hist[bucket(op.cell)];
+    });
+    // hist_[k][b] becomes where lane k's first op of tile b goes. Every tile written here is
+    // allocated (and the grid grown) before the threads start, so the slots they reach through
+    // grid_.at() already exist and never move.
+    std::size_t offset = 0;
+    for (std::size_t b = 0; b < n_buckets; ++b) {
+      const std::size_t first = offset;
+      for (std::size_t k = 0; k < n_lanes; ++k) {
+        const std::size_t n = hist_[k][b];
+        hist_[k][b] = static_cast<uint32_t>(offset);
+        offset += n;
+      }
+      if (offset > first)
+        grid_.at({static_cast<int32_t>((tx0 + static_cast<int64_t>(b % w)) << Grid::kTileBits),
+                  static_cast<int32_t>((ty0 + static_cast<int64_t>(b / w)) << Grid::kTileBits)});
+    }
+    order_.resize(n_ops);
+    lanes_do([&](std::size_t k) {
+      auto& next = hist_[k];
+      for (std::size_t i = node_cut_[k]; i < node_cut_[k + 1]; ++i)
+        for (const auto& op : ops[i]) order_[next[bucket(op.cell)]++] = &op;
+    });
     // Lane k takes the ops from cut[k] to cut[k+1], cut at tile boundaries near equal shares.
     cut_.assign(n_lanes + 1, n_ops);
     cut_[0] = 0;
@@ -215,24 +247,37 @@ class DPMap final : private PruneListener {
         lane.created[op.particle] += created_[q];
       }
     };
-    if (pool && n_lanes > 1) {
-      pool->parallelFor(n_lanes, [&](std::size_t b, std::size_t e) {
-        for (std::size_t k = b; k < e; ++k) run(k);
-      });
-    } else {
-      run(0);
-    }
+    lanes_do(run);
     finishLanes(n_lanes);
-    // Cell lists in tile order, as one thread would have appended them, each allocated once
-    // at its size (grown by doubling, they held some 7 MB more on loop5).
+    // Cell lists in tile order, as one thread would have appended them: node i's list gets
+    // lane 0's new cells, then lane 1's, ... (lane.created[i] turns from a count into where
+    // the lane's next one goes). A new node's list is allocated once at its size (grown by
+    // doubling, they held some 7 MB more on loop5); a merged node's list, which grows step
+    // after step, still grows geometrically, or each step would copy it whole.
     for (std::size_t i = 0; i < nodes.size(); ++i) {
       std::size_t created = 0;
       for (std::size_t k = 0; k < n_lanes; ++k) created += lanes_[k].created[i];
+      if (created == 0) continue;
       auto& cells = tree_.node(nodes[i]).cells;
-      cells.reserve(cells.size() + created);
+      std::size_t at = cells.size();
+      const std::size_t need = at + created;
+      if (need > cells.capacity())
+        cells.reserve(cells.empty() ? need : std::max(need, 2 * cells.capacity()));
+      cells.resize(need);
+      for (std::size_t k = 0; k < n_lanes; ++k) {
+        const std::size_t n = lanes_[k].created[i];
+        lanes_[k].created[i] = at;
+        at += n;
+      }
     }
-    for (std::size_t q = 0; q < n_ops; ++q)
-      if (created_[q]) tree_.node(nodes[order_[q]->particle]).cells.push_back(order_[q]->cell);
+    lanes_do([&](std::size_t k) {
+      auto& next = lanes_[k].created;
+      for (std::size_t q = cut_[k]; q < cut_[k + 1]; ++q)
+        if (created_[q]) {
+          const DeltaOp<Cell>& op = *order_[q];
+          tree_.node(nodes[op.particle]).cells[next[op.particle]++] = op.cell;
+        }
+    });
   }
 
   /// Sorts the cells written since the last prune into the ancestry index, so that reads do not
@@ -507,7 +552,9 @@ class DPMap final : private PruneListener {
       }
       s->sorted = static_cast<uint32_t>(e.size());
       s->flags = 0;
-      if (e.capacity() > 16 && e.capacity() > 4 * e.size()) e.shrink_to_fit();
+      // A cell keeps at most 4x the room its entries need (also below 16 entries, where most
+      // cells are: on the 1,000-particle soak their spare room grew to 27 MB for 4 MB of entries).
+      if (e.capacity() > 4 * e.size()) e.shrink_to_fit();
     });
     dirty_.clear();
     tail_has_indexed_ = false;
@@ -651,8 +698,9 @@ class DPMap final : private PruneListener {
   mutable std::vector<Slot*> dirty_;
   mutable std::vector<std::pair<NodeId, std::size_t>> dfs_;
   mutable std::vector<CellLane> cell_lanes_;
-  ThreadPool* pool_ = nullptr;             // spreads per-cell work; nullptr = the caller's thread
-  std::vector<std::size_t> bucket_start_;  // applyDeltas scratch
+  ThreadPool* pool_ = nullptr;               // spreads per-cell work; nullptr = the caller's thread
+  std::vector<std::vector<uint32_t>> hist_;  // applyDeltas scratch: per lane, ops per tile
+  std::vector<std::size_t> node_cut_;        // applyDeltas: lane k sorts nodes [cut[k], cut[k+1])
   std::vector<const DeltaOp<Cell>*> order_;
   std::vector<std::size_t> cut_;
   std::vector<uint8_t> created_;  // applyDeltas: order_[q] created its node's entry

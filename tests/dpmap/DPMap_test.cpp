@@ -372,6 +372,37 @@ TEST(DPMap, TreeAndEntryCountsStayBoundedOver10000Steps) {
   EXPECT_LE(m.cells().tileCount(), 1u);  // the 10 x 10 region lies in one 16 x 16 tile
 }
 
+TEST(DPMap, PrunedCellsGiveBackTheirRoom) {
+  // A cell that many particles wrote holds their entries in a heap block; once the prune has
+  // dropped most of them the block shrinks (at most 4x the entries left), so a long run's
+  // memory follows the live entries rather than each cell's busiest step.
+  DPMap<BinaryCell> m;
+  const NodeId root = m.tree().addRoot({0, 0, 0});
+  m.write(root, {0, 0}).state = BinaryCell::kOccupied;
+  std::vector<NodeId> gen1;
+  for (int i = 0; i < 12; ++i) {
+    gen1.push_back(m.tree().addChild(root, {0, 0, 0}, 0, 1));
+    m.write(gen1.back(), {0, 0}).state = (i % 2) ? BinaryCell::kFree : BinaryCell::kOccupied;
+  }
+  m.prune({root}, gen1);
+  m.prepareReads();
+  const auto* slot = m.cells().find({0, 0});
+  ASSERT_NE(slot, nullptr);
+  ASSERT_EQ(slot->entries.size(), 13u);  // the root's and the twelve particles'
+  const std::size_t busy = slot->entries.capacity();
+  ASSERT_GE(busy, 16u);
+  // Every new particle descends from gen1[1]: the other eleven go, with their entries.
+  std::vector<NodeId> gen2;
+  for (int i = 0; i < 12; ++i) gen2.push_back(m.tree().addChild(gen1[1], {0, 0, 0}, 0, 2));
+  m.prune(gen1, gen2);
+  m.prepareReads();
+  slot = m.cells().find({0, 0});
+  ASSERT_NE(slot, nullptr);
+  EXPECT_LE(slot->entries.size(), 2u);
+  EXPECT_LE(slot->entries.capacity(), 4 * slot->entries.size()) << "was " << busy;
+  for (const NodeId n : gen2) EXPECT_FALSE(m.read(n, {0, 0})->occupied());  // gen1[1]'s value
+}
+
 TEST(DPMap, ReadOfUnwrittenRegionIsUnknown) {
   DPMap<BinaryCell> m;
   const NodeId root = m.tree().addRoot({0, 0, 0});
