@@ -14,6 +14,11 @@ option(DPSLAM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 set(DPSLAM_SANITIZE "" CACHE STRING
     "Sanitizers for every target, e.g. address,undefined (empty: none); see .ci/run")
 option(DPSLAM_BUILD_FUZZERS "Build the libFuzzer targets of tests/fuzz (needs clang)" OFF)
+# mimalloc (Debian's libmimalloc-dev) replaces the C library's malloc in the dpslam program: on
+# a 1,000-particle sonar run the resident size then follows the heap in use instead of growing
+# with the holes glibc's heap keeps (README, "Sanitizers, fuzzing, soak"). The sanitizers bring
+# their own allocator, so it is off with them.
+option(DPSLAM_MIMALLOC "Link the dpslam program with mimalloc" ON)
 
 # Warnings are attached per target through this interface library (no global flags).
 add_library(dpslam_warnings INTERFACE)
@@ -58,6 +63,9 @@ find_package(mrpt-io REQUIRED)
 find_package(mrpt-poses REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs plot)
 find_package(octomap REQUIRED)
+if(DPSLAM_MIMALLOC AND NOT DPSLAM_SANITIZE)
+  find_package(mimalloc 2.0 REQUIRED)
+endif()
 
 add_subdirectory(dpmap)
 add_subdirectory(models)

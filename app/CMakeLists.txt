@@ -19,6 +19,11 @@ add_library(dpslam_rbpf ${DPSLAM_RBPF_SOURCES})
 target_link_libraries(dpslam_rbpf PUBLIC dpslam_app mrpt::slam PRIVATE dpslam_warnings)
 
 add_executable(dpslam main.cpp)
+if(DPSLAM_MIMALLOC AND NOT DPSLAM_SANITIZE)
+  # First on the link line: its malloc and operator new take the place of glibc's for the
+  # whole process (MRPT, OpenCV and OctoMap included).
+  target_link_libraries(dpslam PRIVATE mimalloc)
+endif()
 target_link_libraries(dpslam PRIVATE dpslam_app dpslam_warnings)
 add_executable(dpslam-rbpf rbpf_main.cpp)
 target_link_libraries(dpslam-rbpf PRIVATE dpslam_rbpf dpslam_warnings)
