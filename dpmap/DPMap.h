@@ -212,9 +212,9 @@ class DPMap final : private PruneListener {
         hist_[k][b] = static_cast<uint32_t>(offset);
         offset += n;
       }
-      if (offset > first)
-        grid_.at({static_cast<int32_t>((tx0 + static_cast<int64_t>(b % w)) << Grid::kTileBits),
-                  static_cast<int32_t>((ty0 + static_cast<int64_t>(b / w)) << Grid::kTileBits)});
+      if (offset > first)  // the tile's first cell (tile coordinates may be negative)
+        grid_.at({static_cast<int32_t>((tx0 + static_cast<int64_t>(b % w)) * Grid::kTileSize),
+                  static_cast<int32_t>((ty0 + static_cast<int64_t>(b / w)) * Grid::kTileSize)});
     }
     order_.resize(n_ops);
     lanes_do([&](std::size_t k) {
