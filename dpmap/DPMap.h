@@ -186,16 +186,7 @@ class DPMap final : private PruneListener {
       while (k < n_lanes && seen * n_lanes >= n_ops * k) node_cut_[k++] = i + 1;
     }
     if (hist_.size() < n_lanes) hist_.resize(n_lanes);
-    const auto lanes_do = [&](auto&& f) {
-      if (pool && n_lanes > 1) {
-        pool->parallelFor(n_lanes, [&](std::size_t b, std::size_t e) {
-          for (std::size_t k = b; k < e; ++k) f(k);
-        });
-      } else {
-        for (std::size_t k = 0; k < n_lanes; ++k) f(k);
-      }
-    };
-    lanes_do([&](std::size_t k) {
+    forLanes(pool, n_lanes, [&](std::size_t k) {
       auto& hist = hist_[k];
       hist.assign(n_buckets, 0);
       for (std::size_t i = node_cut_[k]; i < node_cut_[k + 1]; ++i)
@@ -217,7 +208,7 @@ class DPMap final : private PruneListener {
                   static_cast<int32_t>((ty0 + static_cast<int64_t>(b / w)) * Grid::kTileSize)});
     }
     order_.resize(n_ops);
-    lanes_do([&](std::size_t k) {
+    forLanes(pool, n_lanes, [&](std::size_t k) {
       auto& next = hist_[k];
       for (std::size_t i = node_cut_[k]; i < node_cut_[k + 1]; ++i)
         for (const auto& op : ops[i]) order_[next[bucket(op.cell)]++] = &op;
@@ -247,7 +238,7 @@ class DPMap final : private PruneListener {
         lane.created[op.particle] += created_[q];
       }
     };
-    lanes_do(run);
+    forLanes(pool, n_lanes, run);
     finishLanes(n_lanes);
     // Cell lists in tile order, as one thread would have appended them: node i's list gets
     // lane 0's new cells, then lane 1's, ... (lane.created[i] turns from a count into where
@@ -270,7 +261,7 @@ class DPMap final : private PruneListener {
         at += n;
       }
     }
-    lanes_do([&](std::size_t k) {
+    forLanes(pool, n_lanes, [&](std::size_t k) {
       auto& next = lanes_[k].created;
       for (std::size_t q = cut_[k]; q < cut_[k + 1]; ++q)
         if (created_[q]) {
@@ -576,16 +567,21 @@ class DPMap final : private PruneListener {
     const std::size_t n = dirty_.size();
     const std::size_t lanes = (pool_ && n >= 512) ? pool_->threads() : 1;
     if (cell_lanes_.size() < lanes) cell_lanes_.resize(lanes);
-    const auto run = [&](std::size_t k) {
+    forLanes(pool_, lanes, [&](std::size_t k) {
       for (std::size_t i = n * k / lanes; i < n * (k + 1) / lanes; ++i)
         f(cell_lanes_[k], dirty_[i]);
-    };
-    if (lanes > 1) {
-      pool_->parallelFor(lanes, [&](std::size_t b, std::size_t e) {
-        for (std::size_t k = b; k < e; ++k) run(k);
+    });
+  }
+
+  /// Calls f(k) for every lane k < lanes, spread over the pool's threads if there is one.
+  template <class F>
+  static void forLanes(ThreadPool* pool, std::size_t lanes, F&& f) {
+    if (pool && lanes > 1) {
+      pool->parallelFor(lanes, [&](std::size_t b, std::size_t e) {
+        for (std::size_t k = b; k < e; ++k) f(k);
       });
     } else {
-      run(0);
+      for (std::size_t k = 0; k < lanes; ++k) f(k);
     }
   }
 
