@@ -100,6 +100,7 @@ RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
                     {"multinomial", "systematic", "stratified", "residual"}));
   s.filter.resample_ess_fraction = cfg.getDouble("filter", "resample_ess_fraction", 0.5, 0, 1);
   s.filter.threads = static_cast<std::size_t>(cfg.getInt("filter", "threads", 0, 0, 1024));
+  s.filter.likelihood_power = cfg.getDouble("filter", "likelihood_power", 1, 0.001, 1);
   s.filter.prescore_keep = static_cast<std::size_t>(cfg.getInt(
       "filter", "prescore_keep", 0, 0, static_cast<long>(s.filter.proposals_per_particle)));
   s.filter.prescore_per_particle = cfg.getBool("filter", "prescore_per_particle", false);
@@ -140,6 +141,8 @@ RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
                                    selectionName(s.filter.selection), {"pool", "per_particle"}));
   // Pre-scoring is the low level's ([filter]): the high level has no quick score of a segment.
   s.high_filter.prescore_keep = 0;
+  // A segment's scans are weighed together: the high level's power is its own (default 1).
+  s.high_filter.likelihood_power = cfg.getDouble("hierarchy", "likelihood_power", 1, 0.001, 1);
   s.high_filter.prescore_per_particle = false;
   s.high_sensor_opts = loadSensorSettings(cfg, "high_sensor", s.sensor_model, s.sensor_opts);
 

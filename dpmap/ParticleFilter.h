@@ -38,6 +38,11 @@ struct FilterOptions {
   ///    is multiplied by their mean likelihood (a sampled approximation of the optimal
   ///    proposal); particles are then resampled only when the ESS says so, as with K = 1.
   enum class Selection { kPool, kPerParticle } selection = Selection::kPool;
+  /// Every log-likelihood (full and quick scores) is multiplied by this before it enters the
+  /// weights (MRPT's powFactor): p(z | x, m)^power. The readings of one step (16 sonar cones,
+  /// a segment's 40 scans) are not independent; summed as if they were, they make the weights
+  /// so peaked that resampling keeps too few hypotheses. 1 = the plain product.
+  double likelihood_power = 1;
 
   void validate() const {
     if (particles == 0) throw InvalidArgument("filter: the number of particles must be >= 1");
@@ -47,6 +52,8 @@ struct FilterOptions {
       throw InvalidArgument("filter: resample_ess_fraction must be in [0, 1]");
     if (prescore_keep > proposals_per_particle)
       throw InvalidArgument("filter: prescore_keep must be at most proposals_per_particle");
+    if (!(likelihood_power > 0 && likelihood_power <= 1))
+      throw InvalidArgument("filter: likelihood_power must be in (0, 1]");
   }
 };
 
@@ -171,7 +178,7 @@ class ParticleFilter {
         const double ll =
             score(parent.pose, proposals_[j], tags_[j], NodeMapView<Cell>(map_, parent.node));
         if (std::isnan(ll)) throw InvalidArgument("sensor model returned a NaN log-likelihood");
-        log_w_[j] = parent.log_weight + ll;
+        log_w_[j] = parent.log_weight + opt_.likelihood_power * ll;
       }
     });
     auto t2 = Clock::now();
@@ -287,7 +294,7 @@ class ParticleFilter {
         else
           q = prescore(parent.pose, proposals_[j], tags_[j], view);
         if (std::isnan(q)) throw InvalidArgument("sensor model returned a NaN quick score");
-        quick_[j] = parent.log_weight + q;
+        quick_[j] = parent.log_weight + opt_.likelihood_power * q;
       }
     });
     const auto better = [&](std::size_t a, std::size_t b) { return quick_[a] > quick_[b]; };

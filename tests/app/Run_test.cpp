@@ -269,6 +269,32 @@ TEST(RunSlow, OfficeLaserFlatAndHierarchicalAgainstDeadReckoning) {
   for (const auto& d : {flat, hier}) fs::remove_all(d);
 }
 
+TEST(RunSlow, OfficeSonarHierarchicalNoWorseThanFlatWithTheSameParticles) {
+  // config/office-sonar.ini as shipped: the whole office loop with the 16 sonars, hierarchical,
+  // 30 low-level + 30 high-level particles; flat mode with the same budget of 60 beside it.
+  // Measured (2026-12-18, seed 1): dead reckoning 3.107 m, flat 1.868 m, hierarchical 0.908 m.
+  // Over seeds 1-10 hierarchical is better at 8 (mean 1.319 m against 1.634 m; README), so this
+  // seed's order is the usual one.
+  const fs::path flat = tempDir("office_sonar_flat"), hier = tempDir("office_sonar_hier");
+  const std::string cfg = kSource + "/config/office-sonar.ini --set output.progress=off";
+  const Result a =
+      run(cfg + " --set filter.mode=flat --set filter.particles=60 --out " + flat.string(), flat);
+  ASSERT_EQ(a.code, 0) << a.err;
+  const Result b = run(cfg + " --out " + hier.string(), hier);
+  ASSERT_EQ(b.code, 0) << b.err;
+  const double dr = ateRmse(kSource + "/datasets/office/office.odometry.tum", kOfficeGt);
+  const double e_flat = ateRmse(flat / "trajectory.tum", kOfficeGt);
+  const double e_hier = ateRmse(hier / "trajectory.tum", kOfficeGt);
+  std::printf("sonar office ATE RMSE: dead reckoning %.3f m, flat %.3f m, hierarchical %.3f m\n",
+              dr, e_flat, e_hier);
+  EXPECT_NEAR(dr, 3.107, 0.01);
+  EXPECT_LE(e_hier, e_flat);
+  EXPECT_LT(e_hier, dr / 2) << "hierarchical " << e_hier;
+  EXPECT_LT(e_flat, dr) << "flat " << e_flat;
+  EXPECT_NE(slurp(hier / "summary.json").find("\"mode\": \"hierarchical\""), std::string::npos);
+  for (const auto& d : {flat, hier}) fs::remove_all(d);
+}
+
 TEST(RunSlow, DefaultConfigOnTheTrackBeatsDeadReckoning) {
   // The README's first command: config/default.ini (the whole track, 1052 steps, 16 sonars,
   // penetration model, 60 particles). Measured (seed 1): ATE RMSE 0.152 m against dead

@@ -119,6 +119,34 @@ TEST(Hierarchy, HighLevelDrawsPathsByWeightScoresAndInsertsAlongThem) {
   EXPECT_THROW(high.processSegment(seg, scans, 0, rng), InvalidArgument);
 }
 
+TEST(Hierarchy, LikelihoodPowerScalesTheSegmentsLogLikelihood) {
+  // The setting of the test above without resampling: a particle that drew path 1 scores 3
+  // less than one that drew path 0 (-0.5 - 0.5 against -3.5 - 0.5); with likelihood_power p
+  // the gap between their log weights is 3p.
+  SegmentSummary seg;
+  seg.paths.resize(2);
+  seg.paths[0].poses = {{1, 0, 0}, {2, 0, 0}};
+  seg.paths[1].poses = {{1, 3, 0}, {2, 0, 0}};
+  seg.paths[0].log_weight = seg.paths[1].log_weight = std::log(0.5);
+  FloorSensor sensor;
+  const std::vector<const SensorModel<BinaryCell>*> scans{&sensor, &sensor};
+  for (const double power : {1.0, 0.25}) {
+    FilterOptions opt;
+    opt.particles = 64;
+    opt.resample_ess_fraction = 0;  // keep the weights as scored
+    opt.likelihood_power = power;
+    HighLevelFilter<BinaryCell> high(opt, {10, 0.5, 0});
+    Rng rng(11);
+    EXPECT_FALSE(high.processSegment(seg, scans, 1, rng).resampled);
+    const auto& pf = high.filter();
+    double lw[2] = {NAN, NAN};
+    for (std::size_t i = 0; i < pf.particles().size(); ++i)
+      lw[pf.path(i).back().tag] = pf.particles()[i].log_weight;
+    ASSERT_FALSE(std::isnan(lw[0]) || std::isnan(lw[1])) << "both paths drawn";
+    EXPECT_NEAR(lw[0] - lw[1], 3 * power, 1e-9) << power;
+  }
+}
+
 TEST(Hierarchy, ScanStrideSkipsStepsAndMissingScansAreSkipped) {
   SegmentSummary seg;
   seg.paths.resize(1);

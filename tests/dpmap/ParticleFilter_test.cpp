@@ -510,6 +510,41 @@ TEST(ParticleFilter, PerParticleSelectionDrawsByLikelihood) {
     EXPECT_NEAR(chosen[k] / static_cast<double>(steps), 0.1 * (k + 1), 0.03) << "proposal " << k;
 }
 
+TEST(ParticleFilter, LikelihoodPowerScalesEveryLogLikelihood) {
+  // Same seed, same proposals; without resampling, the gaps between the particles' log weights
+  // after two steps are `power` times the plain ones.
+  const auto weights = [](double power) {
+    FilterOptions opt;
+    opt.particles = 16;
+    opt.resample_ess_fraction = 0;
+    opt.likelihood_power = power;
+    ParticleFilter<BinaryCell> pf(opt, {0, 0, 0});
+    NoisyOdometry motion(0.2);
+    Rng rng(9);
+    for (int t = 1; t <= 2; ++t) {
+      const WallSensor sensor(10.0 - 0.1 * t, 10.0);
+      EXPECT_FALSE(pf.processStep({0.1, 0, 0}, motion, sensor, rng).resampled);
+    }
+    std::vector<double> gaps;
+    for (const Particle& p : pf.particles())
+      gaps.push_back(p.log_weight - pf.particles()[0].log_weight);
+    return gaps;
+  };
+  const std::vector<double> plain = weights(1), tempered = weights(0.25);
+  ASSERT_EQ(plain.size(), tempered.size());
+  double spread = 0;
+  for (std::size_t i = 0; i < plain.size(); ++i) {
+    EXPECT_NEAR(tempered[i], 0.25 * plain[i], 1e-9 * (1 + std::abs(plain[i]))) << i;
+    spread = std::max(spread, std::abs(plain[i]));
+  }
+  EXPECT_GT(spread, 1.0);  // the particles' weights do differ
+  FilterOptions bad;
+  for (const double power : {0.0, -0.5, 1.5, std::nan("")}) {
+    bad.likelihood_power = power;
+    EXPECT_THROW(ParticleFilter<BinaryCell>(bad, {0, 0, 0}), InvalidArgument) << power;
+  }
+}
+
 TEST(ParticleFilter, PrescoreKeepMustNotExceedTheProposals) {
   FilterOptions opt;
   opt.particles = 3;
