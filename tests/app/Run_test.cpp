@@ -297,9 +297,9 @@ TEST(RunSlow, OfficeSonarHierarchicalNoWorseThanFlatWithTheSameParticles) {
 
 TEST(RunSlow, DefaultConfigOnTheTrackBeatsDeadReckoning) {
   // The README's first command: config/default.ini (the whole track, 1052 steps, 16 sonars,
-  // penetration model, 60 particles). Measured (seed 1): ATE RMSE 0.152 m against dead
-  // reckoning's 0.292 m, final error 0.176 m against 0.584 m: about 2x smaller, not the
-  // "several times" the issue asks for (see the README).
+  // penetration model, 60 particles, weights tempered by likelihood_power = 0.1). Measured
+  // (2026-12-18, seed 1): ATE RMSE 0.098 m against dead reckoning's 0.292 m, 3.0x smaller
+  // (seeds 1-6: 0.081-0.130 m, mean 0.102 m; untempered 0.152-0.211 m, mean 0.180 m).
   const fs::path out = tempDir("default_track");
   const Result r = run(kDefault + " --set output.progress=off --out " + out.string(), out);
   ASSERT_EQ(r.code, 0) << r.err;
@@ -308,7 +308,7 @@ TEST(RunSlow, DefaultConfigOnTheTrackBeatsDeadReckoning) {
   const double slam = ateRmse(out / "trajectory.tum", gt);
   std::printf("track ATE RMSE: dead reckoning %.3f m, DP-SLAM (default.ini) %.3f m\n", dr, slam);
   EXPECT_NEAR(dr, 0.292, 0.005);
-  EXPECT_LT(slam, 0.6 * dr);
+  EXPECT_LT(slam, dr / 2.5);
   fs::remove_all(out);
 }
 
