@@ -236,11 +236,11 @@ const std::string kOfficeGt = kSource + "/datasets/office/office.groundtruth.tum
 
 TEST(RunSlow, OfficeLaserFlatAndHierarchicalAgainstDeadReckoning) {
   // The whole office loop (2237 steps, 75.7 m) with config/office.ini's laser setting.
-  // Measured (2026-12-16): dead reckoning ATE RMSE 3.107 m; flat, 40 particles: 0.414 m at
-  // seed 1 (seeds 2, 3: 0.180, 0.165 m); hierarchical, 20 low-level + 20 high-level particles
-  // (the same budget of 40), segments seeded with the previous one's last 20 scans (the
-  // default since 2026-12-17): 0.308 m at seed 1 (seeds 2, 3: 0.323, 0.445 m; unseeded 0.319,
-  // 0.379, 0.388 m).
+  // Measured (2026-12-18): dead reckoning ATE RMSE 3.107 m; flat, 40 particles, weights
+  // tempered by likelihood_power = 0.25: 0.102 m at seed 1 (seeds 2, 3: 0.069, 0.086 m;
+  // untempered 0.414, 0.180, 0.165 m); hierarchical, 20 low-level + 20 high-level particles
+  // (the same budget of 40), low level tempered alike: 0.518 m at seed 1 (seeds 2, 3: 0.422,
+  // 0.407 m; untempered 0.308, 0.323, 0.445 m).
   const fs::path flat = tempDir("office_flat"), hier = tempDir("office_hier");
   const Result a = run(kOffice + " --set output.progress=off --out " + flat.string(), flat);
   ASSERT_EQ(a.code, 0) << a.err;
@@ -256,9 +256,8 @@ TEST(RunSlow, OfficeLaserFlatAndHierarchicalAgainstDeadReckoning) {
   EXPECT_NEAR(dr, 3.107, 0.01);
   EXPECT_LT(e_flat, dr / 4) << "flat " << e_flat;  // several times smaller
   EXPECT_LT(e_hier, dr / 3) << "hierarchical " << e_hier;
-  // Not asserted, reported: hierarchical beats flat at this seed but is worse on average over
-  // seeds 1-3 (0.359 m against 0.253 m); asserting this seed's order would hide that. See the
-  // README's hierarchical section.
+  // On this laser log flat mode is the better one (README, "Hierarchical mode"); on the sonar
+  // office hierarchical mode is (OfficeSonarHierarchicalNoWorseThanFlatWithTheSameParticles).
   std::printf("office ATE RMSE: dead reckoning %.3f m, flat %.3f m, hierarchical %.3f m\n", dr,
               e_flat, e_hier);
   // The hierarchical run's stats name both levels; its summary says which mode ran.
