@@ -149,10 +149,10 @@ TEST(Run, SameSeedSameResultForAnyThreadCount) {
 
 TEST(Run, TrackTrajectoryAgainstGroundTruthAndDeadReckoning) {
   // The whole track (1052 steps, two laps) with the thesis's binary sonar model.
-  // Measured (seed 1, 60 particles): DP-SLAM ATE RMSE 0.357 m, dead reckoning 0.292 m. The
-  // thesis's sonar model does not beat dead reckoning on this track; this test guards the
-  // pipeline (frames, timestamps, path recovery) against breaking: a wrong frame or a lost
-  // path gives metres of error.
+  // Measured (seed 1, 60 particles): DP-SLAM ATE RMSE 0.355 m (0.357 m untempered), dead
+  // reckoning 0.292 m. The thesis's sonar model does not beat dead reckoning on this track;
+  // this test guards the pipeline (frames, timestamps, path recovery) against breaking: a wrong
+  // frame or a lost path gives metres of error.
   const fs::path out = tempDir("track");
   const Result r = run(kDefault +
                            " --set sensor.model=thesis-binary --set sensor.resolution_m=0.01"
