@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -73,11 +74,11 @@ std::string mrptConfigError(const std::string& what) {
   return line_no + ": " + clean;
 }
 
+// The shortest text that reads back as exactly v (0.1, not 0.10000000000000001).
 std::string formatDouble(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  return os.str();
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
 }
 
 }  // namespace

@@ -33,6 +33,25 @@ void expectError(const std::string& text, const std::string& expect) {
   EXPECT_EQ(e.find('\n'), std::string::npos) << e;
 }
 
+TEST(ConfigHardening, EffectiveNumbersAreShortAndReadBackExactly) {
+  // config.ini holds every value read; each number as the shortest text that reads back as
+  // the same double (0.1, not 0.10000000000000001), so a run of config.ini is the same run.
+  Config c = Config::fromText("[s]\nx = 0.1\ny = 0.30000000000000004\nz = 1e-7\n", "cfg.ini");
+  const double x = c.getDouble("s", "x", 0), y = c.getDouble("s", "y", 0),
+               z = c.getDouble("s", "z", 0);
+  const double w = c.getDouble("s", "w", 2.5);  // a default, recorded too
+  const std::string eff = c.effectiveIni();
+  EXPECT_NE(eff.find("x = 0.1\n"), std::string::npos) << eff;
+  EXPECT_NE(eff.find("y = 0.30000000000000004\n"), std::string::npos) << eff;
+  EXPECT_NE(eff.find("w = 2.5\n"), std::string::npos) << eff;
+  Config again = Config::fromText(eff, "config.ini");
+  EXPECT_EQ(again.getDouble("s", "x", 0), x);
+  EXPECT_EQ(again.getDouble("s", "y", 0), y);
+  EXPECT_EQ(again.getDouble("s", "z", 0), z);
+  EXPECT_EQ(again.getDouble("s", "w", 0), w);
+  EXPECT_NE(y, 0.3);  // the test would not tell a rounded y apart otherwise
+}
+
 TEST(ConfigHardening, UnclosedEnvInACommentIsAUserErrorWithItsLine) {
   // Found by fuzz_config: MRPT threw std::runtime_error ("Line 3: Expected closing `}`") from
   // setContent, which escaped as a non-UserError without the file name.
