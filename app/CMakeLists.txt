@@ -19,7 +19,7 @@ add_library(dpslam_rbpf ${DPSLAM_RBPF_SOURCES})
 target_link_libraries(dpslam_rbpf PUBLIC dpslam_app mrpt::slam PRIVATE dpslam_warnings)
 
 add_executable(dpslam main.cpp)
-if(DPSLAM_MIMALLOC AND NOT DPSLAM_SANITIZE)
+if(DPSLAM_USE_MIMALLOC)
   # First on the link line: its malloc and operator new take the place of glibc's for the
   # whole process (MRPT, OpenCV and OctoMap included).
   target_link_libraries(dpslam PRIVATE mimalloc)

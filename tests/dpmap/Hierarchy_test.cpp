@@ -74,15 +74,22 @@ TEST(Hierarchy, SummaryHoldsEachParticlesPathOverTheSegment) {
   EXPECT_THROW(summarizeSegment(low, 4), InvalidArgument);
 }
 
-TEST(Hierarchy, HighLevelDrawsPathsByWeightScoresAndInsertsAlongThem) {
-  // Two paths over a 2-step segment, both ending 2 m ahead; path 1 wanders to y = 3 on the
-  // way. With equal low-level weights, the -|y| score makes path 0 win; the map of the best
-  // particle then holds the cells of path 0's global poses.
+// Two paths over a 2-step segment, both ending 2 m ahead, equally weighted; path 1 wanders to
+// y = 3 on the way.
+SegmentSummary twoPaths() {
   SegmentSummary seg;
   seg.paths.resize(2);
   seg.paths[0].poses = {{1, 0, 0}, {2, 0, 0}};
   seg.paths[1].poses = {{1, 3, 0}, {2, 0, 0}};
   seg.paths[0].log_weight = seg.paths[1].log_weight = std::log(0.5);
+  return seg;
+}
+
+TEST(Hierarchy, HighLevelDrawsPathsByWeightScoresAndInsertsAlongThem) {
+  // Two paths over a 2-step segment, both ending 2 m ahead; path 1 wanders to y = 3 on the
+  // way. With equal low-level weights, the -|y| score makes path 0 win; the map of the best
+  // particle then holds the cells of path 0's global poses.
+  SegmentSummary seg = twoPaths();
   FloorSensor sensor;
   const std::vector<const SensorModel<BinaryCell>*> scans{&sensor, &sensor};
   FilterOptions opt;
@@ -123,11 +130,7 @@ TEST(Hierarchy, LikelihoodPowerScalesTheSegmentsLogLikelihood) {
   // The setting of the test above without resampling: a particle that drew path 1 scores 3
   // less than one that drew path 0 (-0.5 - 0.5 against -3.5 - 0.5); with likelihood_power p
   // the gap between their log weights is 3p.
-  SegmentSummary seg;
-  seg.paths.resize(2);
-  seg.paths[0].poses = {{1, 0, 0}, {2, 0, 0}};
-  seg.paths[1].poses = {{1, 3, 0}, {2, 0, 0}};
-  seg.paths[0].log_weight = seg.paths[1].log_weight = std::log(0.5);
+  SegmentSummary seg = twoPaths();
   FloorSensor sensor;
   const std::vector<const SensorModel<BinaryCell>*> scans{&sensor, &sensor};
   for (const double power : {1.0, 0.25}) {
