@@ -81,6 +81,50 @@ class DPMap final : private PruneListener {
     return (s && !s->empty()) ? readIndexed(key.pre, *s) : nullptr;
   }
 
+  /// out[i] = read(key, cells[i]) for i < n. The binary searches of a batch of cells advance
+  /// together, one probe of each per round, so their cache misses overlap instead of queueing
+  /// one behind the other.
+  void readMany(const ReadKey& key, const CellIndex* cells, std::size_t n, const Cell** out) const {
+    if (key.epoch == 0 || key.epoch != epoch_ || !indexFresh()) {
+      for (std::size_t i = 0; i < n; ++i) out[i] = read(key.node, cells[i]);
+      return;
+    }
+    constexpr std::size_t kBatch = 24;
+    static const Entry kNone{0, Grid::kNoUp, Cell{}};  // probed by empty cells: pre_[0] exists
+    const Slot* slot[kBatch];
+    const Entry* base[kBatch];
+    uint32_t len[kBatch];
+    for (std::size_t at = 0; at < n; at += kBatch) {
+      const std::size_t m = std::min(kBatch, n - at);
+      uint32_t longest = 0;
+      for (std::size_t i = 0; i < m; ++i) {
+        const Slot* s = grid_.find(cells[at + i]);
+        slot[i] = s;
+        const bool sorted = s && s->sorted > 0;
+        base[i] = sorted ? s->entries.data() : &kNone;
+        len[i] = sorted ? s->sorted : 0;
+        longest = std::max(longest, len[i]);
+      }
+      for (; longest > 1; longest -= longest / 2)
+        for (std::size_t i = 0; i < m; ++i) {
+          const uint32_t half = len[i] / 2;
+          base[i] = pre_[base[i][half].node] <= key.pre ? base[i] + half : base[i];
+          len[i] -= half;
+        }
+      for (std::size_t i = 0; i < m; ++i) {
+        const Slot* s = slot[i];
+        if (!s || s->empty()) {
+          out[at + i] = nullptr;
+          continue;
+        }
+        const uint32_t lo = s->sorted == 0 ? 0
+                                           : static_cast<uint32_t>(base[i] - s->entries.data()) +
+                                                 (pre_[base[i]->node] <= key.pre ? 1u : 0u);
+        out[at + i] = nearestAncestor(key.pre, *s, lo);
+      }
+    }
+  }
+
   /// The same answer by walking the ancestry (O(depth * entries)); the reference for tests.
   const Cell* readByWalk(NodeId node, CellIndex c) const {
     const Slot* s = grid_.find(c);
@@ -341,8 +385,16 @@ class DPMap final : private PruneListener {
       }
       lo = static_cast<uint32_t>(base - e) + (pre_[base->node] <= p ? 1u : 0u);
     }
-    // ...is the nearest ancestor if its interval holds p; otherwise the nearest ancestor is
-    // among the entries enclosing it (laminar intervals), found by climbing their links.
+    return nearestAncestor(p, s, lo);
+  }
+
+  /// The entry of the nearest ancestor of the reader with pre-order p, given lo = how many of
+  /// the cell's sorted entries are at or before p.
+  const Cell* nearestAncestor(uint32_t p, const Slot& s, uint32_t lo) const {
+    const Entry* e = s.entries.data();
+    // The last sorted entry at or before p is the nearest ancestor if its interval holds p;
+    // otherwise the nearest ancestor is among the entries enclosing it (laminar intervals), found
+    // by climbing their links.
     const Entry* best = nullptr;
     for (uint32_t i = lo; i-- > 0;) {
       if (end_[e[i].node] > p) {
@@ -716,6 +768,9 @@ class NodeMapView final : public MapView<Cell> {
  public:
   NodeMapView(const DPMap<Cell>& map, NodeId node) : map_(map), key_(map.readKey(node)) {}
   const Cell* read(CellIndex c) const override { return map_.read(key_, c); }
+  void readMany(const CellIndex* cells, std::size_t n, const Cell** out) const override {
+    map_.readMany(key_, cells, n, out);
+  }
 
  private:
   const DPMap<Cell>& map_;

@@ -3,6 +3,7 @@
 
 #include "dpmap/Types.h"
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -26,6 +27,12 @@ class MapView {
   /// nullptr means "unknown" (no ancestor wrote the cell). The pointer is valid until the map
   /// is next modified.
   virtual const Cell* read(CellIndex c) const = 0;
+  /// out[i] = read(cells[i]) for every i < n. A view may look the cells up together,
+  /// overlapping their memory accesses; sensor models that know a batch of cells before they
+  /// need the first value (a beam's window, a traced ray) should read them this way.
+  virtual void readMany(const CellIndex* cells, std::size_t n, const Cell** out) const {
+    for (std::size_t i = 0; i < n; ++i) out[i] = read(cells[i]);
+  }
 };
 
 /// Write access to the map of a new node: `cell(c)` returns the node's own entry for c, created

@@ -32,29 +32,51 @@ ThesisBinarySonarModel::ThesisBinarySonarModel(const ThesisBinaryOptions& o,
 
 double ThesisBinarySonarModel::squaredError(const dpmap::Pose2& pose,
                                             const dpmap::MapView<dpmap::BinaryCell>& map) const {
-  double E = 0;
-  const double half_width = o_.window_cells * o_.resolution_m;
+  // The cells of every window first, then their values in one batch (MapView::readMany).
+  struct Window {
+    std::size_t beam, first, count;
+  };
+  thread_local std::vector<Window> windows;
+  thread_local std::vector<dpmap::CellIndex> cells;
+  thread_local std::vector<double> ranges;
+  thread_local std::vector<const dpmap::BinaryCell*> values;
+  windows.clear();
+  cells.clear();
+  ranges.clear();
   const double pc = std::cos(pose.theta_rad), ps = std::sin(pose.theta_rad);
   for (std::size_t i = 0; i < scan_.beams.size(); ++i) {
     const RangeBeam& b = scan_.beams[i];
     if (b.no_return) continue;
     double sx, sy, c, sn;
     rays_[i].place(pose, pc, ps, sx, sy, c, sn);
-    double sum = 0;
-    int occupied = 0, known = 0;
+    const std::size_t first = cells.size();
     for (int k = -o_.window_cells; k <= o_.window_cells; ++k) {
       const double r = b.range_m + k * o_.resolution_m;
       if (r < 0) continue;
-      const dpmap::BinaryCell* cell = map.read(grid_.cellOf(sx + r * c, sy + r * sn));
-      if (!cell) continue;
+      cells.push_back(grid_.cellOf(sx + r * c, sy + r * sn));
+      ranges.push_back(r);
+    }
+    windows.push_back({i, first, cells.size() - first});
+  }
+  values.resize(cells.size());
+  map.readMany(cells.data(), cells.size(), values.data());
+
+  double E = 0;
+  const double half_width = o_.window_cells * o_.resolution_m;
+  for (const Window& w : windows) {
+    double sum = 0;
+    int occupied = 0, known = 0;
+    for (std::size_t j = w.first; j < w.first + w.count; ++j) {
+      if (!values[j]) continue;
       ++known;
-      if (cell->occupied()) {
-        sum += r;
+      if (values[j]->occupied()) {
+        sum += ranges[j];
         ++occupied;
       }
     }
     if (occupied > 0) {
-      const double diff = sum / occupied - b.range_m;  // eq. 16: mean of C_k minus V_o
+      const double diff =
+          sum / occupied - scan_.beams[w.beam].range_m;  // eq. 16: mean of C_k minus V_o
       E += diff * diff;
     } else if (known > 0) {
       E += half_width * half_width;  // seen free where the sonar says obstacle
@@ -117,18 +139,35 @@ double PenetrationModel::beamLikelihood(double wx, double wy, double wc, double 
   const double length = std::min(range + o_.trace_margin_sigmas * o_.sigma_m,
                                  scan_.max_range_m > 0 ? scan_.max_range_m : 1e9);
   const double start_gauss = range - o_.trace_margin_sigmas * o_.sigma_m;
-  double p_reach = 1.0, p = 0.0;
-  traceRay(grid_, wx, wy, wc, ws, length, [&](dpmap::CellIndex c, double t0, double t1) {
-    const dpmap::PenetrationCell* cell = map.read(c);
-    const double opacity = (cell && cell->d_m > 0) ? cell->h / cell->d_m : o_.unknown_stop_per_m;
-    const double p_stop = 1.0 - std::exp(-(t1 - t0) * opacity);
-    if (t1 >= start_gauss) {
-      const double e = range - 0.5 * (t0 + t1);
-      p += p_reach * p_stop * norm * std::exp(-e * e * inv_2s2);
-    }
-    p_reach *= 1.0 - p_stop;
-    return p_reach > 1e-12;
+  // The cells the ray crosses first (the trace does not depend on the map), then their values
+  // a batch at a time (MapView::readMany), until the beam cannot get any further.
+  thread_local std::vector<dpmap::CellIndex> cells;
+  thread_local std::vector<double> exits;  // the ray leaves cells[i] at exits[i] metres
+  cells.clear();
+  exits.clear();
+  traceRay(grid_, wx, wy, wc, ws, length, [&](dpmap::CellIndex c, double, double t1) {
+    cells.push_back(c);
+    exits.push_back(t1);
+    return true;
   });
+  constexpr std::size_t kBatch = 16;
+  const dpmap::PenetrationCell* values[kBatch];
+  double p_reach = 1.0, p = 0.0;
+  for (std::size_t at = 0; at < cells.size() && p_reach > 1e-12; at += kBatch) {
+    const std::size_t n = std::min(kBatch, cells.size() - at);
+    map.readMany(&cells[at], n, values);
+    for (std::size_t i = 0; i < n && p_reach > 1e-12; ++i) {
+      const dpmap::PenetrationCell* cell = values[i];
+      const double t0 = at + i == 0 ? 0.0 : exits[at + i - 1], t1 = exits[at + i];
+      const double opacity = (cell && cell->d_m > 0) ? cell->h / cell->d_m : o_.unknown_stop_per_m;
+      const double p_stop = 1.0 - std::exp(-(t1 - t0) * opacity);
+      if (t1 >= start_gauss) {
+        const double e = range - 0.5 * (t0 + t1);
+        p += p_reach * p_stop * norm * std::exp(-e * e * inv_2s2);
+      }
+      p_reach *= 1.0 - p_stop;
+    }
+  }
   // Mixture with a uniform density over the sensor's range for unexplained readings.
   const double max_r = scan_.max_range_m > 0 ? scan_.max_range_m : 1.0 + range;
   return (1 - o_.outlier_probability) * p + o_.outlier_probability / max_r;

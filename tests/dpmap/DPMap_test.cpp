@@ -132,6 +132,22 @@ void runOracle(const Scenario& s) {
             ASSERT_TRUE(*walk == *got);
           }
         }
+        // The batched read answers as read() does, for any split into calls; with cells
+        // never written (in allocated tiles and beyond the grid) among the touched ones.
+        std::vector<CellIndex> cells = touched;
+        for (int k = 0; k < 8; ++k)
+          cells.insert(cells.begin() + static_cast<std::ptrdiff_t>(rng() % (cells.size() + 1)),
+                       k % 2 ? CellIndex{5000 + k, -5000} : randomCell());
+        std::vector<const Cell*> many(cells.size(), nullptr);
+        const NodeMapView<Cell> view(m, leaves[i]);
+        for (std::size_t at = 0; at < cells.size();) {
+          const std::size_t n = std::min<std::size_t>(cells.size() - at, 1 + rng() % 40);
+          view.readMany(cells.data() + at, n, many.data() + at);
+          at += n;
+        }
+        for (std::size_t k = 0; k < cells.size(); ++k)
+          ASSERT_EQ(many[k], m.read(leaves[i], cells[k]))
+              << "gen " << g << " particle " << i << " cell " << cells[k].x << "," << cells[k].y;
       }
     }
   }
