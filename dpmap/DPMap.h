@@ -89,7 +89,7 @@ class DPMap final : private PruneListener {
       for (std::size_t i = 0; i < n; ++i) out[i] = read(key.node, cells[i]);
       return;
     }
-    constexpr std::size_t kBatch = 24;
+    constexpr std::size_t kBatch = 16;
     static const Entry kNone{0, Grid::kNoUp, Cell{}};  // probed by empty cells: pre_[0] exists
     const Slot* slot[kBatch];
     const Entry* base[kBatch];
@@ -108,7 +108,8 @@ class DPMap final : private PruneListener {
       for (; longest > 1; longest -= longest / 2)
         for (std::size_t i = 0; i < m; ++i) {
           const uint32_t half = len[i] / 2;
-          base[i] = pre_[base[i][half].node] <= key.pre ? base[i] + half : base[i];
+          // Arithmetic, not a select the compiler might turn into an unpredictable branch.
+          base[i] += half * static_cast<uint32_t>(pre_[base[i][half].node] <= key.pre);
           len[i] -= half;
         }
       for (std::size_t i = 0; i < m; ++i) {
