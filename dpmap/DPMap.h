@@ -121,7 +121,8 @@ class DPMap final : private PruneListener {
         const uint32_t lo = s->sorted == 0 ? 0
                                            : static_cast<uint32_t>(base[i] - s->entries.data()) +
                                                  (pre_[base[i]->node] <= key.pre ? 1u : 0u);
-        out[at + i] = nearestAncestor(key.pre, *s, lo);
+        const Entry* en = nearestEntry(key.pre, *s, lo);
+        out[at + i] = en ? &en->value : nullptr;
       }
     }
   }
@@ -204,6 +205,12 @@ class DPMap final : private PruneListener {
     }
     if (n_ops == 0) return;
     if (n_ops > UINT32_MAX) throw InvalidArgument("DPMap::applyDeltas: more than 2^32 ops");
+    leaf_.resize(nodes.size());
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      const AncestryNode& n = tree_.node(nodes[i]);
+      const bool indexed = indexFresh() && isIndexed(nodes[i]);
+      leaf_[i] = {nodes[i], n.parent, indexed ? pre_[nodes[i]] : 0, indexed, !n.cells.empty()};
+    }
     const std::size_t n_lanes = pool ? pool->threads() : 1;
     if (lanes_.size() < n_lanes) lanes_.resize(n_lanes);
     const int64_t w = tx1 - tx0 + 1, h = ty1 - ty0 + 1;
@@ -212,7 +219,7 @@ class DPMap final : private PruneListener {
       lane.begin();
       for (std::size_t i = 0; i < nodes.size(); ++i)
         for (const auto& op : ops[i])
-          if (applyOne(nodes[i], op, lane, false)) tree_.node(nodes[i]).cells.push_back(op.cell);
+          if (applyOne(leaf_[i], op, lane, false)) tree_.node(nodes[i]).cells.push_back(op.cell);
       finishLanes(1);
       return;
     }
@@ -279,7 +286,7 @@ class DPMap final : private PruneListener {
           lane_tile = b;
           lane.nextTile();
         }
-        created_[q] = applyOne(nodes[op.particle], op, lane, true);
+        created_[q] = applyOne(leaf_[op.particle], op, lane, true);
         lane.created[op.particle] += created_[q];
       }
     };
@@ -373,25 +380,26 @@ class DPMap final : private PruneListener {
   bool isIndexed(NodeId n) const { return n < stamp_.size() && stamp_[n] == epoch_; }
 
   const Cell* readIndexed(uint32_t p, const Slot& s) const {
-    const Entry* e = s.entries.data();
-    // The last sorted entry at or before p in pre-order (lo = how many are at or before p;
-    // a branch-free binary search: the comparisons are unpredictable, conditional moves are not).
-    uint32_t lo = 0;
-    if (s.sorted > 0) {
-      const Entry* base = e;
-      for (uint32_t n = s.sorted; n > 1;) {
-        const uint32_t half = n / 2;
-        base = pre_[base[half].node] <= p ? base + half : base;
-        n -= half;
-      }
-      lo = static_cast<uint32_t>(base - e) + (pre_[base->node] <= p ? 1u : 0u);
-    }
-    return nearestAncestor(p, s, lo);
+    const Entry* en = nearestEntry(p, s, atOrBefore(p, s));
+    return en ? &en->value : nullptr;
   }
 
-  /// The entry of the nearest ancestor of the reader with pre-order p, given lo = how many of
-  /// the cell's sorted entries are at or before p.
-  const Cell* nearestAncestor(uint32_t p, const Slot& s, uint32_t lo) const {
+  /// How many of the cell's sorted entries are at or before p in pre-order: a branch-free
+  /// binary search (the comparisons are unpredictable; the probe step is arithmetic).
+  uint32_t atOrBefore(uint32_t p, const Slot& s) const {
+    if (s.sorted == 0) return 0;
+    const Entry* base = s.entries.data();
+    for (uint32_t n = s.sorted; n > 1;) {
+      const uint32_t half = n / 2;
+      base += half * static_cast<uint32_t>(pre_[base[half].node] <= p);
+      n -= half;
+    }
+    return static_cast<uint32_t>(base - s.entries.data()) + (pre_[base->node] <= p ? 1u : 0u);
+  }
+
+  /// The entry of the nearest ancestor-or-self of the node with pre-order p, given lo =
+  /// atOrBefore(p, s), or nullptr.
+  const Entry* nearestEntry(uint32_t p, const Slot& s, uint32_t lo) const {
     const Entry* e = s.entries.data();
     // The last sorted entry at or before p is the nearest ancestor if its interval holds p;
     // otherwise the nearest ancestor is among the entries enclosing it (laminar intervals), found
@@ -415,9 +423,17 @@ class DPMap final : private PruneListener {
         }
       }
     }
-    return best ? &best->value : nullptr;
+    return best;
   }
 
+  /// What applyOne needs of one of applyDeltas' nodes, gathered once per call: a compact array
+  /// instead of a tree node (and its cache miss) per op.
+  struct Leaf {
+    NodeId node = kNoNode, parent = kNoNode;
+    uint32_t pre = 0;      ///< pre-order, if indexed
+    bool indexed = false;  ///< in a fresh ancestry index
+    bool merged = false;   ///< had entries before this call (a particle merged with its parent)
+  };
   /// What a parent's map holds at one cell, remembered for its other children (applyDeltas).
   struct Inherited {
     NodeId parent = kNoNode;
@@ -457,22 +473,34 @@ class DPMap final : private PruneListener {
   /// Lane-local: touches only op.cell's slot and the lane, so lanes of disjoint tiles may run
   /// at once (the tree and the index are only read). True if it created the node's entry (the
   /// caller lists the cell for the node).
-  bool applyOne(NodeId node, const DeltaOp<Cell>& op, Lane& lane, bool use_memo) {
+  bool applyOne(const Leaf& leaf, const DeltaOp<Cell>& op, Lane& lane, bool use_memo) {
+    const NodeId node = leaf.node, parent = leaf.parent;
     Slot& s = grid_.at(op.cell);
     // Ops of one node arrive together per tile: an entry it created here is the cell's last.
     if (s.entries.size() > s.sorted && s.entries.back().node == node) {
       Cell::addDelta(s.entries.back().value, op.delta);
       return false;
     }
-    const AncestryNode& n = tree_.node(node);
     // A node with entries from earlier steps (a particle merged with its parent) adds the
-    // delta to its own entry where it has one, as its writes would.
-    if (!n.cells.empty())
-      if (Entry* own = findOwn(s, node)) {
+    // delta to its own entry where it has one, as its writes would. One search finds its own
+    // entry or, failing that, the value it inherits (its nearest ancestor's).
+    const Cell* inherited = nullptr;
+    bool looked_up = false;
+    if (leaf.merged) {
+      if (leaf.indexed) {
+        const Entry* hit = nearestEntry(leaf.pre, s, atOrBefore(leaf.pre, s));
+        if (hit && hit->node == node) {
+          Cell::addDelta(s.entries[static_cast<std::size_t>(hit - s.entries.data())].value,
+                         op.delta);
+          return false;
+        }
+        inherited = hit ? &hit->value : nullptr;
+        looked_up = true;
+      } else if (Entry* own = findOwn(s, node)) {
         Cell::addDelta(own->value, op.delta);
         return false;
       }
-    const NodeId parent = n.parent;
+    }
     Cell init;
     bool unchanged = false;
     Inherited* memo = use_memo ? &lane.memo[localIndex(op.cell)] : nullptr;
@@ -481,7 +509,7 @@ class DPMap final : private PruneListener {
       init = Cell::applyDelta(memo->known ? &memo->value : nullptr, op.delta);
       unchanged = memo->known && init == memo->value;
     } else {
-      const Cell* inherited = parent == kNoNode ? nullptr : read(parent, op.cell);
+      if (!looked_up) inherited = parent == kNoNode ? nullptr : read(parent, op.cell);
       if (memo) *memo = {parent, lane.stamp, inherited != nullptr, inherited ? *inherited : Cell{}};
       init = Cell::applyDelta(inherited, op.delta);
       unchanged = inherited && init == *inherited;
@@ -492,7 +520,7 @@ class DPMap final : private PruneListener {
     // inherited value, which is what the skipped one left.
     if (unchanged) return false;
     s.entries.push_back({node, Grid::kNoUp, init});
-    if (indexFresh() && isIndexed(node)) lane.tail_has_indexed = true;
+    if (leaf.indexed) lane.tail_has_indexed = true;
     if (!(s.flags & kDirty)) lane.dirty.push_back(&s);
     s.flags |= kDirty;
     ++lane.entries;
@@ -518,11 +546,8 @@ class DPMap final : private PruneListener {
   Entry* findOwn(Slot& s, NodeId node) {
     if (!indexFresh()) return const_cast<Entry*>(Grid::findEntry(s.entries, node));
     if (isIndexed(node)) {
-      const uint32_t p = pre_[node];
-      const auto it =
-          std::lower_bound(s.entries.begin(), s.entries.begin() + s.sorted, p,
-                           [&](const Entry& en, uint32_t key) { return pre_[en.node] < key; });
-      if (it != s.entries.begin() + s.sorted && it->node == node) return &*it;
+      const uint32_t lo = atOrBefore(pre_[node], s);
+      if (lo > 0 && s.entries[lo - 1].node == node) return &s.entries[lo - 1];
       if (!tail_has_indexed_) return nullptr;
     }
     return const_cast<Entry*>(findInTail(s, node));
@@ -753,6 +778,7 @@ class DPMap final : private PruneListener {
   std::vector<const DeltaOp<Cell>*> order_;
   std::vector<std::size_t> cut_;
   std::vector<uint8_t> created_;  // applyDeltas: order_[q] created its node's entry
+  std::vector<Leaf> leaf_;        // applyDeltas: its nodes
   std::vector<uint32_t> listed_;  // applyDeltas: node listed in this call
   uint32_t listed_stamp_ = 0;
   std::vector<Lane> lanes_;
