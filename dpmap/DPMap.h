@@ -89,22 +89,16 @@ class DPMap final : private PruneListener {
       for (std::size_t i = 0; i < n; ++i) out[i] = read(key.node, cells[i]);
       return;
     }
+    // Cells with sorted entries join a batch of up to kBatch searches; the others are
+    // answered at once (unknown, or only an unsorted tail to look through).
     constexpr std::size_t kBatch = 16;
-    static const Entry kNone{0, Grid::kNoUp, Cell{}};  // probed by empty cells: pre_[0] exists
     const Slot* slot[kBatch];
     const Entry* base[kBatch];
     uint32_t len[kBatch];
-    for (std::size_t at = 0; at < n; at += kBatch) {
-      const std::size_t m = std::min(kBatch, n - at);
-      uint32_t longest = 0;
-      for (std::size_t i = 0; i < m; ++i) {
-        const Slot* s = grid_.find(cells[at + i]);
-        slot[i] = s;
-        const bool sorted = s && s->sorted > 0;
-        base[i] = sorted ? s->entries.data() : &kNone;
-        len[i] = sorted ? s->sorted : 0;
-        longest = std::max(longest, len[i]);
-      }
+    std::size_t where[kBatch];
+    std::size_t m = 0;
+    uint32_t longest = 0;
+    const auto finish = [&] {
       for (; longest > 1; longest -= longest / 2)
         for (std::size_t i = 0; i < m; ++i) {
           const uint32_t half = len[i] / 2;
@@ -113,18 +107,31 @@ class DPMap final : private PruneListener {
           len[i] -= half;
         }
       for (std::size_t i = 0; i < m; ++i) {
-        const Slot* s = slot[i];
-        if (!s || s->empty()) {
-          out[at + i] = nullptr;
-          continue;
-        }
-        const uint32_t lo = s->sorted == 0 ? 0
-                                           : static_cast<uint32_t>(base[i] - s->entries.data()) +
-                                                 (pre_[base[i]->node] <= key.pre ? 1u : 0u);
-        const Entry* en = nearestEntry(key.pre, *s, lo);
-        out[at + i] = en ? &en->value : nullptr;
+        const uint32_t lo = static_cast<uint32_t>(base[i] - slot[i]->entries.data()) +
+                            (pre_[base[i]->node] <= key.pre ? 1u : 0u);
+        const Entry* en = nearestEntry(key.pre, *slot[i], lo);
+        out[where[i]] = en ? &en->value : nullptr;
+      }
+      m = 0;
+      longest = 0;
+    };
+    for (std::size_t j = 0; j < n; ++j) {
+      const Slot* s = grid_.find(cells[j]);
+      if (!s || s->empty()) {
+        out[j] = nullptr;
+      } else if (s->sorted == 0) {
+        const Entry* en = nearestEntry(key.pre, *s, 0);
+        out[j] = en ? &en->value : nullptr;
+      } else {
+        slot[m] = s;
+        base[m] = s->entries.data();
+        len[m] = s->sorted;
+        where[m] = j;
+        longest = std::max(longest, s->sorted);
+        if (++m == kBatch) finish();
       }
     }
+    finish();
   }
 
   /// The same answer by walking the ancestry (O(depth * entries)); the reference for tests.

@@ -209,6 +209,30 @@ void BM_ReadDpMap(benchmark::State& state) {
       static_cast<double>(map.memoryBytes()) / static_cast<double>(f.pattern.size());
 }
 
+// The same reads as the sensor models make them: each particle's 176 cells in one readMany.
+void BM_ReadDpMapBatched(benchmark::State& state) {
+  ReadFixture& f = ReadFixture::get();
+  const auto& map = f.pf->map();
+  std::size_t reads = 0;
+  std::vector<const BinaryCell*> values;
+  for (auto _ : state) {
+    int occupied = 0;
+    for (std::size_t i = 0; i < f.pattern.size(); ++i) {
+      const NodeMapView<BinaryCell> view(map, f.pf->particles()[i].node);
+      values.resize(f.pattern[i].size());
+      view.readMany(f.pattern[i].data(), f.pattern[i].size(), values.data());
+      for (const BinaryCell* v : values) occupied += v && v->occupied();
+      reads += f.pattern[i].size();
+    }
+    benchmark::DoNotOptimize(occupied);
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(reads));
+  state.counters["ns_per_read"] = benchmark::Counter(
+      static_cast<double>(reads), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["bytes_per_particle"] =
+      static_cast<double>(map.memoryBytes()) / static_cast<double>(f.pattern.size());
+}
+
 void BM_ReadPlainArray(benchmark::State& state) {
   ReadFixture& f = ReadFixture::get();
   std::size_t reads = 0;
@@ -244,6 +268,7 @@ BENCHMARK(BM_SonarStepAfter)
     ->Unit(benchmark::kMillisecond);
 
 BENCHMARK(BM_ReadDpMap)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ReadDpMapBatched)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ReadPlainArray)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();
