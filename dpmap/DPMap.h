@@ -350,10 +350,12 @@ class DPMap final : private PruneListener {
     // Merges move entries anywhere in a cell: no node may use the fast path across a prune.
     ++write_epoch_;
     writer_ = kNoNode;
-    // Index every node as the tree is now: where merged nodes collide in a cell, the deeper
-    // one (larger pre-order) wins. Deletions and merges are only recorded during the tree's
-    // prune and applied per cell afterwards, in one pass over each affected cell.
+    // Index every node as the tree is now and keep that pre-order: where merged nodes collide
+    // in a cell, the deeper one (larger pre-order) wins. Deletions and merges are only
+    // recorded during the tree's prune and applied per cell afterwards, in one pass over each
+    // affected cell that also links its entries by the pruned tree's index.
     rebuildIndex();
+    depth_key_ = pre_;
     const std::size_t n = tree_.capacity();
     if (gone_.size() < n) {
       gone_.resize(n, 0);
@@ -364,8 +366,8 @@ class DPMap final : private PruneListener {
       prune_stamp_ = 1;
     }
     tree_.prune(old_leaves, leaves, *this, report);
-    applyPrune();
     rebuildIndex();
+    applyPrune();
     sortDirtyCells();
     compactCellLists();
   }
@@ -373,7 +375,8 @@ class DPMap final : private PruneListener {
   /// Approximate heap bytes of the tree, the grid and the read index.
   std::size_t memoryBytes() const {
     return tree_.memoryBytes() + grid_.memoryBytes() +
-           (pre_.capacity() + end_.capacity() + stamp_.capacity()) * sizeof(uint32_t);
+           (pre_.capacity() + end_.capacity() + stamp_.capacity() + depth_key_.capacity()) *
+               sizeof(uint32_t);
   }
 
   /// Total number of entries in the observation map.
@@ -606,6 +609,7 @@ class DPMap final : private PruneListener {
   void sortDirtyCells() const {
     const auto by_pre = [&](const Entry& a, const Entry& b) { return pre_[a.node] < pre_[b.node]; };
     forDirtyCells([&](CellLane& lane, Slot* s) {
+      if (!(s->flags & kDirty)) return;  // already linked by applyPrune
       auto& e = s->entries;
       if (s->sorted == 0) {
         std::sort(e.begin(), e.end(), by_pre);
@@ -617,20 +621,7 @@ class DPMap final : private PruneListener {
                    lane.merge_buf.begin(), by_pre);
         std::copy(lane.merge_buf.begin(), lane.merge_buf.end(), e.begin());
       }
-      // Nearest enclosing entry of each, with a stack of the open intervals.
-      auto& open = lane.open;
-      open.clear();
-      for (uint32_t i = 0; i < e.size(); ++i) {
-        const uint32_t p = pre_[e[i].node];
-        while (!open.empty() && end_[e[open.back()].node] <= p) open.pop_back();
-        e[i].up = open.empty() ? Grid::kNoUp : open.back();
-        open.push_back(i);
-      }
-      s->sorted = static_cast<uint32_t>(e.size());
-      s->flags = 0;
-      // A cell keeps at most 4x the room its entries need (also below 16 entries, where most
-      // cells are: on the 1,000-particle soak their spare room grew to 27 MB for 4 MB of entries).
-      if (e.capacity() > 4 * e.size()) e.shrink_to_fit();
+      linkEntries(lane, *s);
     });
     dirty_.clear();
     tail_has_indexed_ = false;
@@ -645,6 +636,25 @@ class DPMap final : private PruneListener {
     std::size_t removed = 0;       // entries dropped
     std::vector<NodeId> repeated;  // one item per cell a survivor now lists twice
   };
+  /// Links each entry of a sorted cell to its nearest enclosing entry (a stack of the open
+  /// intervals) and marks the cell clean.
+  void linkEntries(CellLane& lane, Slot& s) const {
+    auto& e = s.entries;
+    auto& open = lane.open;
+    open.clear();
+    for (uint32_t i = 0; i < e.size(); ++i) {
+      const uint32_t p = pre_[e[i].node];
+      while (!open.empty() && end_[e[open.back()].node] <= p) open.pop_back();
+      e[i].up = open.empty() ? Grid::kNoUp : open.back();
+      open.push_back(i);
+    }
+    s.sorted = static_cast<uint32_t>(e.size());
+    s.flags = 0;
+    // A cell keeps at most 4x the room its entries need (also below 16 entries, where most
+    // cells are: on the 1,000-particle soak their spare room grew to 27 MB for 4 MB of entries).
+    if (e.capacity() > 4 * e.size()) e.shrink_to_fit();
+  }
+
   /// Calls f(lane, slot) for every dirty cell, the cells split in contiguous runs over the
   /// pool's threads. f must touch only that slot and its lane: cells are independent.
   template <class F>
@@ -708,7 +718,7 @@ class DPMap final : private PruneListener {
           ++lane.removed;
           continue;
         }
-        const uint32_t depth_key = pre_[en.node];
+        const uint32_t depth_key = depth_key_[en.node];
         const NodeId f = resolve(en.node);
         if (lane.seen[f] == lane.cell_stamp) {  // the survivor already has an entry here
           Entry& kept = e[lane.seen_at[f]];
@@ -724,6 +734,9 @@ class DPMap final : private PruneListener {
       if (s->sorted >= e.size()) head = out;
       e.resize(out);
       s->sorted = static_cast<uint32_t>(head);
+      // Without an unsorted tail the cell is in the new index's order already: link it now,
+      // while its entries are in cache, instead of in a second pass (sortDirtyCells).
+      if (head == out) linkEntries(lane, *s);
     });
     for (auto& lane : cell_lanes_) {
       entry_count_ -= lane.removed;
@@ -792,6 +805,7 @@ class DPMap final : private PruneListener {
   // Pruning scratch, by node id: deleted or merged away in prune number `prune_stamp_` (with
   // the survivor in alias_, kNoNode if deleted).
   std::vector<uint32_t> gone_;
+  std::vector<uint32_t> depth_key_;  // pre-order of every node before the prune
   std::vector<NodeId> alias_;
   uint32_t prune_stamp_ = 0;
 };
