@@ -89,9 +89,8 @@ class DPMap final : private PruneListener {
       for (std::size_t i = 0; i < n; ++i) out[i] = read(key.node, cells[i]);
       return;
     }
-    // Cells with sorted entries join a batch of up to kBatch searches; the others are
-    // answered at once (unknown, or only an unsorted tail to look through).
-    constexpr std::size_t kBatch = 16;
+    // Cells with sorted entries join a batch of searches; the others are answered at once
+    // (unknown, or only an unsorted tail to look through).
     const Slot* slot[kBatch];
     const Entry* base[kBatch];
     uint32_t len[kBatch];
@@ -102,7 +101,6 @@ class DPMap final : private PruneListener {
       for (; longest > 1; longest -= longest / 2)
         for (std::size_t i = 0; i < m; ++i) {
           const uint32_t half = len[i] / 2;
-          // Arithmetic, not a select the compiler might turn into an unpredictable branch.
           base[i] += half * static_cast<uint32_t>(pre_[base[i][half].node] <= key.pre);
           len[i] -= half;
         }
@@ -213,10 +211,18 @@ class DPMap final : private PruneListener {
     if (n_ops == 0) return;
     if (n_ops > UINT32_MAX) throw InvalidArgument("DPMap::applyDeltas: more than 2^32 ops");
     leaf_.resize(nodes.size());
+    // Searches can be done ahead (in batches) when every node and parent is in a fresh index,
+    // as in the filter; the key is what applyOne looks up: a merged node's own pre-order, a
+    // new node's parent's (the value it inherits).
+    bool batched = indexFresh();
     for (std::size_t i = 0; i < nodes.size(); ++i) {
       const AncestryNode& n = tree_.node(nodes[i]);
       const bool indexed = indexFresh() && isIndexed(nodes[i]);
-      leaf_[i] = {nodes[i], n.parent, indexed ? pre_[nodes[i]] : 0, indexed, !n.cells.empty()};
+      const bool merged = !n.cells.empty();
+      const NodeId searched = merged ? nodes[i] : n.parent;
+      batched = batched && searched != kNoNode && isIndexed(searched);
+      leaf_[i] = {nodes[i], n.parent, indexed ? pre_[nodes[i]] : 0, batched ? pre_[searched] : 0,
+                  indexed,  merged};
     }
     const std::size_t n_lanes = pool ? pool->threads() : 1;
     if (lanes_.size() < n_lanes) lanes_.resize(n_lanes);
@@ -226,7 +232,8 @@ class DPMap final : private PruneListener {
       lane.begin();
       for (std::size_t i = 0; i < nodes.size(); ++i)
         for (const auto& op : ops[i])
-          if (applyOne(leaf_[i], op, lane, false)) tree_.node(nodes[i]).cells.push_back(op.cell);
+          if (applyOne(leaf_[i], op, grid_.at(op.cell), lane, false))
+            tree_.node(nodes[i]).cells.push_back(op.cell);
       finishLanes(1);
       return;
     }
@@ -287,14 +294,38 @@ class DPMap final : private PruneListener {
       lane.begin();
       lane.created.assign(nodes.size(), 0);
       std::size_t lane_tile = SIZE_MAX;
-      for (std::size_t q = cut_[k]; q < cut_[k + 1]; ++q) {
-        const DeltaOp<Cell>& op = *order_[q];
-        if (const std::size_t b = bucket(op.cell); b != lane_tile) {
-          lane_tile = b;
-          lane.nextTile();
+      // kBatch ops at a time: first the searches each will need (for its own entry or its
+      // parent's value), interleaved; then the ops in order. Appends leave the sorted heads,
+      // and so the searches' answers, as they were.
+      const Slot* slot[kBatch] = {};
+      uint32_t keys[kBatch] = {}, found[kBatch] = {}, lo[kBatch] = {};
+      std::size_t which[kBatch] = {};
+      Slot* at[kBatch] = {};
+      for (std::size_t q0 = cut_[k]; q0 < cut_[k + 1]; q0 += kBatch) {
+        const std::size_t m = std::min(kBatch, cut_[k + 1] - q0);
+        std::size_t searched = 0;
+        for (std::size_t i = 0; i < m; ++i) {
+          lo[i] = kNoLo;
+          const DeltaOp<Cell>& op = *order_[q0 + i];
+          Slot& s = grid_.at(op.cell);
+          at[i] = &s;
+          if (!batched || s.sorted <= kShortCell) continue;  // searched when applied
+          slot[searched] = &s;
+          keys[searched] = leaf_[op.particle].key;
+          which[searched++] = i;
         }
-        created_[q] = applyOne(leaf_[op.particle], op, lane, true);
-        lane.created[op.particle] += created_[q];
+        atOrBeforeMany(slot, keys, searched, found);
+        for (std::size_t j = 0; j < searched; ++j) lo[which[j]] = found[j];
+        for (std::size_t i = 0; i < m; ++i) {
+          const std::size_t q = q0 + i;
+          const DeltaOp<Cell>& op = *order_[q];
+          if (const std::size_t b = bucket(op.cell); b != lane_tile) {
+            lane_tile = b;
+            lane.nextTile();
+          }
+          created_[q] = applyOne(leaf_[op.particle], op, *at[i], lane, true, lo[i]);
+          lane.created[op.particle] += created_[q];
+        }
       }
     };
     forLanes(pool, n_lanes, run);
@@ -394,6 +425,36 @@ class DPMap final : private PruneListener {
     return en ? &en->value : nullptr;
   }
 
+  /// atOrBefore for up to kBatch cells at once: lo[i] = how many of slot[i]'s sorted entries
+  /// are at or before key[i]. The searches advance together, one probe of each per round, so
+  /// their cache misses overlap instead of queueing one behind the other.
+  static constexpr std::size_t kBatch = 16;  // measured: 8 to 32 within 10 %
+  static constexpr uint32_t kShortCell = 8;  // applyDeltas: not worth a search ahead
+  void atOrBeforeMany(const Slot* const* slot, const uint32_t* key, std::size_t m,
+                      uint32_t* lo) const {
+    static const Entry kNone{0, Grid::kNoUp, Cell{}};  // probed by empty cells: pre_[0] exists
+    const Entry* base[kBatch];
+    uint32_t len[kBatch];
+    uint32_t longest = 0;
+    for (std::size_t i = 0; i < m; ++i) {
+      len[i] = slot[i]->sorted;
+      base[i] = len[i] > 0 ? slot[i]->entries.data() : &kNone;
+      longest = std::max(longest, len[i]);
+    }
+    for (; longest > 1; longest -= longest / 2)
+      for (std::size_t i = 0; i < m; ++i) {
+        const uint32_t half = len[i] / 2;
+        // Arithmetic, not a select the compiler might turn into an unpredictable branch (it
+        // did at 20 lanes: the weighting took 12.3 s instead of 7.0 s).
+        base[i] += half * static_cast<uint32_t>(pre_[base[i][half].node] <= key[i]);
+        len[i] -= half;
+      }
+    for (std::size_t i = 0; i < m; ++i)
+      lo[i] = slot[i]->sorted == 0 ? 0
+                                   : static_cast<uint32_t>(base[i] - slot[i]->entries.data()) +
+                                         (pre_[base[i]->node] <= key[i] ? 1u : 0u);
+  }
+
   /// How many of the cell's sorted entries are at or before p in pre-order: a branch-free
   /// binary search (the comparisons are unpredictable; the probe step is arithmetic).
   uint32_t atOrBefore(uint32_t p, const Slot& s) const {
@@ -440,7 +501,8 @@ class DPMap final : private PruneListener {
   /// instead of a tree node (and its cache miss) per op.
   struct Leaf {
     NodeId node = kNoNode, parent = kNoNode;
-    uint32_t pre = 0;      ///< pre-order, if indexed
+    uint32_t pre = 0;  ///< pre-order, if indexed
+    uint32_t key = 0;  ///< pre-order applyOne searches for: its own if merged, else the parent's
     bool indexed = false;  ///< in a fresh ancestry index
     bool merged = false;   ///< had entries before this call (a particle merged with its parent)
   };
@@ -483,9 +545,11 @@ class DPMap final : private PruneListener {
   /// Lane-local: touches only op.cell's slot and the lane, so lanes of disjoint tiles may run
   /// at once (the tree and the index are only read). True if it created the node's entry (the
   /// caller lists the cell for the node).
-  bool applyOne(const Leaf& leaf, const DeltaOp<Cell>& op, Lane& lane, bool use_memo) {
+  static constexpr uint32_t kNoLo = UINT32_MAX;
+  /// lo: atOrBefore(leaf.key, slot), if the caller searched ahead, or kNoLo.
+  bool applyOne(const Leaf& leaf, const DeltaOp<Cell>& op, Slot& s, Lane& lane, bool use_memo,
+                uint32_t lo = kNoLo) {
     const NodeId node = leaf.node, parent = leaf.parent;
-    Slot& s = grid_.at(op.cell);
     // Ops of one node arrive together per tile: an entry it created here is the cell's last.
     if (s.entries.size() > s.sorted && s.entries.back().node == node) {
       Cell::addDelta(s.entries.back().value, op.delta);
@@ -498,7 +562,7 @@ class DPMap final : private PruneListener {
     bool looked_up = false;
     if (leaf.merged) {
       if (leaf.indexed) {
-        const Entry* hit = nearestEntry(leaf.pre, s, atOrBefore(leaf.pre, s));
+        const Entry* hit = nearestEntry(leaf.pre, s, lo != kNoLo ? lo : atOrBefore(leaf.pre, s));
         if (hit && hit->node == node) {
           Cell::addDelta(s.entries[static_cast<std::size_t>(hit - s.entries.data())].value,
                          op.delta);
@@ -519,7 +583,13 @@ class DPMap final : private PruneListener {
       init = Cell::applyDelta(memo->known ? &memo->value : nullptr, op.delta);
       unchanged = memo->known && init == memo->value;
     } else {
-      if (!looked_up) inherited = parent == kNoNode ? nullptr : read(parent, op.cell);
+      if (looked_up) {
+      } else if (lo != kNoLo) {
+        const Entry* en = nearestEntry(leaf.key, s, lo);
+        inherited = en ? &en->value : nullptr;
+      } else {
+        inherited = parent == kNoNode ? nullptr : read(parent, op.cell);
+      }
       if (memo) *memo = {parent, lane.stamp, inherited != nullptr, inherited ? *inherited : Cell{}};
       init = Cell::applyDelta(inherited, op.delta);
       unchanged = inherited && init == *inherited;
