@@ -32,51 +32,47 @@ ThesisBinarySonarModel::ThesisBinarySonarModel(const ThesisBinaryOptions& o,
 
 double ThesisBinarySonarModel::squaredError(const dpmap::Pose2& pose,
                                             const dpmap::MapView<dpmap::BinaryCell>& map) const {
-  // The cells of every window first, then their values in one batch (MapView::readMany).
-  struct Window {
-    std::size_t beam, first, count;
-  };
-  thread_local std::vector<Window> windows;
+  // The cells of every window first, then their values in one batch (MapView::readMany), then
+  // the same walk over the windows consuming them in order.
+  const auto per_window = static_cast<std::size_t>(2 * o_.window_cells + 1);
   thread_local std::vector<dpmap::CellIndex> cells;
-  thread_local std::vector<double> ranges;
   thread_local std::vector<const dpmap::BinaryCell*> values;
-  windows.clear();
-  cells.clear();
-  ranges.clear();
+  cells.resize(scan_.beams.size() * per_window);
+  values.resize(cells.size());
+  dpmap::CellIndex* out = cells.data();
   const double pc = std::cos(pose.theta_rad), ps = std::sin(pose.theta_rad);
   for (std::size_t i = 0; i < scan_.beams.size(); ++i) {
     const RangeBeam& b = scan_.beams[i];
     if (b.no_return) continue;
     double sx, sy, c, sn;
     rays_[i].place(pose, pc, ps, sx, sy, c, sn);
-    const std::size_t first = cells.size();
     for (int k = -o_.window_cells; k <= o_.window_cells; ++k) {
       const double r = b.range_m + k * o_.resolution_m;
-      if (r < 0) continue;
-      cells.push_back(grid_.cellOf(sx + r * c, sy + r * sn));
-      ranges.push_back(r);
+      if (r >= 0) *out++ = grid_.cellOf(sx + r * c, sy + r * sn);
     }
-    windows.push_back({i, first, cells.size() - first});
   }
-  values.resize(cells.size());
-  map.readMany(cells.data(), cells.size(), values.data());
+  map.readMany(cells.data(), static_cast<std::size_t>(out - cells.data()), values.data());
 
   double E = 0;
   const double half_width = o_.window_cells * o_.resolution_m;
-  for (const Window& w : windows) {
+  const dpmap::BinaryCell* const* value = values.data();
+  for (const RangeBeam& b : scan_.beams) {
+    if (b.no_return) continue;
     double sum = 0;
     int occupied = 0, known = 0;
-    for (std::size_t j = w.first; j < w.first + w.count; ++j) {
-      if (!values[j]) continue;
+    for (int k = -o_.window_cells; k <= o_.window_cells; ++k) {
+      const double r = b.range_m + k * o_.resolution_m;
+      if (r < 0) continue;
+      const dpmap::BinaryCell* cell = *value++;
+      if (!cell) continue;
       ++known;
-      if (values[j]->occupied()) {
-        sum += ranges[j];
+      if (cell->occupied()) {
+        sum += r;
         ++occupied;
       }
     }
     if (occupied > 0) {
-      const double diff =
-          sum / occupied - scan_.beams[w.beam].range_m;  // eq. 16: mean of C_k minus V_o
+      const double diff = sum / occupied - b.range_m;  // eq. 16: mean of C_k minus V_o
       E += diff * diff;
     } else if (known > 0) {
       E += half_width * half_width;  // seen free where the sonar says obstacle
