@@ -733,8 +733,14 @@ class DPMap final : private PruneListener {
     const std::size_t lanes = (pool_ && n >= 512) ? pool_->threads() : 1;
     if (cell_lanes_.size() < lanes) cell_lanes_.resize(lanes);
     forLanes(pool_, lanes, [&](std::size_t k) {
-      for (std::size_t i = n * k / lanes; i < n * (k + 1) / lanes; ++i)
+      const std::size_t end = n * (k + 1) / lanes;
+      for (std::size_t i = n * k / lanes; i < end; ++i) {
+        // The cells are scattered over the map: fetch the slots a few cells ahead, then their
+        // entries, so that each cell's misses are under way before it is reached.
+        if (i + 8 < end) __builtin_prefetch(dirty_[i + 8]);
+        if (i + 4 < end) __builtin_prefetch(dirty_[i + 4]->entries.data());
         f(cell_lanes_[k], dirty_[i]);
+      }
     });
   }
 
