@@ -202,10 +202,9 @@ bool sameValue(const PenetrationCell& a, const PenetrationCell& b) {
 }
 
 template <class Cell>
-void runDeltaOracle(std::size_t threads, uint64_t seed, bool prune_first = false) {
+void runDeltaOracle(std::size_t threads, uint64_t seed, bool prune_first = false,
+                    std::size_t P = 12, int region = 90 /* 90 x 90 cells: ~36 tiles */) {
   using Oracle = std::map<CellIndex, Cell>;
-  const std::size_t P = 12;
-  const int region = 90;  // 90 x 90 cells: about 36 tiles of 16 x 16
   Rng rng(seed);
   ThreadPool pool(threads);
   DPMap<Cell> m;
@@ -265,15 +264,20 @@ void runDeltaOracle(std::size_t threads, uint64_t seed, bool prune_first = false
     std::size_t entries = 0;
     m.cells().forEachCell([&](CellIndex, const auto& slot) { entries += slot.entries.size(); });
     ASSERT_EQ(m.entryCount(), entries) << "generation " << g;
-    for (std::size_t i = 0; i < P; ++i)
-      for (const CellIndex c : touched) {
+    std::vector<const Cell*> many(touched.size());
+    for (std::size_t i = 0; i < P; ++i) {
+      NodeMapView<Cell>(m, leaves[i]).readMany(touched.data(), touched.size(), many.data());
+      for (std::size_t k = 0; k < touched.size(); ++k) {
+        const CellIndex c = touched[k];
         const Cell* got = m.read(leaves[i], c);
         const auto it = oracle[i].find(c);
         ASSERT_EQ(got != nullptr, it != oracle[i].end()) << "gen " << g << " particle " << i;
         if (got) {
           ASSERT_TRUE(sameValue(*got, it->second)) << "gen " << g << " particle " << i;
         }
+        ASSERT_EQ(many[k], got) << "gen " << g << " particle " << i;
       }
+    }
   }
   EXPECT_GT(m.cells().tileCount(), 20u);  // the work was spread over many tiles
 }
@@ -291,6 +295,17 @@ TEST(DPMapOracle, AppliedDeltasFiveThreads) {
     runDeltaOracle<PenetrationCell>(5, seed);
     runDeltaOracle<BinaryCell>(5, seed + 10);
   }
+}
+// Crowded cells (48 particles on 24 x 24 cells): cells hold far more than the 8 sorted entries
+// above which applyDeltas searches a batch of ops ahead, merged particles write into their
+// own entries through those searches, and cells grow (reallocate) between a batch's searches
+// and its writes.
+TEST(DPMapOracle, AppliedDeltasInCrowdedCells) {
+  for (const bool prune_first : {true, false})
+    for (const std::size_t threads : {1, 2}) {
+      runDeltaOracle<PenetrationCell>(threads, 80 + threads, prune_first, 48, 24);
+      runDeltaOracle<BinaryCell>(threads, 90 + threads, prune_first, 48, 24);
+    }
 }
 TEST(DPMapOracle, AppliedDeltasAfterThePrune) {
   for (const std::size_t threads : {1, 2, 5}) {
