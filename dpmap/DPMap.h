@@ -90,7 +90,9 @@ class DPMap final : private PruneListener {
       return;
     }
     // Cells with sorted entries join a batch of searches; the others are answered at once
-    // (unknown, or only an unsorted tail to look through).
+    // (unknown, or only an unsorted tail to look through). The search loop is written here
+    // rather than through atOrBeforeMany: with one key for the whole batch it is leaner, and
+    // through the helper loop5's weighting measured 8 % slower.
     const Slot* slot[kBatch];
     const Entry* base[kBatch];
     uint32_t len[kBatch];

@@ -186,6 +186,14 @@ struct ReadFixture {
   }
 };
 
+// The read benchmarks' counters: reads per second, ns per read, bytes of map per particle.
+void reportReads(benchmark::State& state, std::size_t reads, double bytes_per_particle) {
+  state.SetItemsProcessed(static_cast<int64_t>(reads));
+  state.counters["ns_per_read"] = benchmark::Counter(
+      static_cast<double>(reads), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["bytes_per_particle"] = bytes_per_particle;
+}
+
 void BM_ReadDpMap(benchmark::State& state) {
   ReadFixture& f = ReadFixture::get();
   const auto& map = f.pf->map();
@@ -202,11 +210,8 @@ void BM_ReadDpMap(benchmark::State& state) {
     }
     benchmark::DoNotOptimize(occupied);
   }
-  state.SetItemsProcessed(static_cast<int64_t>(reads));
-  state.counters["ns_per_read"] = benchmark::Counter(
-      static_cast<double>(reads), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  state.counters["bytes_per_particle"] =
-      static_cast<double>(map.memoryBytes()) / static_cast<double>(f.pattern.size());
+  reportReads(state, reads,
+              static_cast<double>(map.memoryBytes()) / static_cast<double>(f.pattern.size()));
 }
 
 // The same reads as the sensor models make them: each particle's 176 cells in one readMany.
@@ -226,11 +231,8 @@ void BM_ReadDpMapBatched(benchmark::State& state) {
     }
     benchmark::DoNotOptimize(occupied);
   }
-  state.SetItemsProcessed(static_cast<int64_t>(reads));
-  state.counters["ns_per_read"] = benchmark::Counter(
-      static_cast<double>(reads), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  state.counters["bytes_per_particle"] =
-      static_cast<double>(map.memoryBytes()) / static_cast<double>(f.pattern.size());
+  reportReads(state, reads,
+              static_cast<double>(map.memoryBytes()) / static_cast<double>(f.pattern.size()));
 }
 
 void BM_ReadPlainArray(benchmark::State& state) {
@@ -249,10 +251,7 @@ void BM_ReadPlainArray(benchmark::State& state) {
     }
     benchmark::DoNotOptimize(occupied);
   }
-  state.SetItemsProcessed(static_cast<int64_t>(reads));
-  state.counters["ns_per_read"] = benchmark::Counter(
-      static_cast<double>(reads), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  state.counters["bytes_per_particle"] = static_cast<double>(f.w) * f.h;
+  reportReads(state, reads, static_cast<double>(f.w) * f.h);
 }
 
 }  // namespace
