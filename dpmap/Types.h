@@ -135,11 +135,14 @@ class GridGeometry {
 
  private:
   static int32_t toIndex(double v, const char* axis) {
-    const double f = std::floor(v);
-    if (!(f >= static_cast<double>(std::numeric_limits<int32_t>::min()) &&
-          f <= static_cast<double>(std::numeric_limits<int32_t>::max())))
+    // floor(v) is in the int32 range exactly when v is in [-2^31, 2^31) (NaN is not).
+    if (!(v >= -2147483648.0 && v < 2147483648.0))
       throw InvalidArgument(std::string("cell ") + axis + " index outside the int32 range");
-    return static_cast<int32_t>(f);
+    // floor without a call to the library's floor (x86-64 without SSE4.1 has no rounding
+    // instruction; this was most of the thesis sonar model's time): truncate toward zero, then
+    // step down where that rounded a negative value up.
+    const auto t = static_cast<int64_t>(v);
+    return static_cast<int32_t>(t - (static_cast<double>(t) > v ? 1 : 0));
   }
   double res_;
   double inv_;

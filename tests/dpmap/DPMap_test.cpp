@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <map>
 #include <vector>
 
@@ -456,6 +458,38 @@ TEST(GridGeometry, ConvertsAndRejectsBadInput) {
   EXPECT_NEAR(g.centerX({2, 0}), 0.125, 1e-12);
   EXPECT_THROW(g.cellOf(1e12, 0), InvalidArgument);  // outside the int32 cell range
   EXPECT_THROW(g.cellOf(0, std::nan("")), InvalidArgument);
+}
+
+// cellOf floors without std::floor: the same cell as std::floor for any value, at the int32
+// range's edges, integers and their neighbours, -0 and random values of every magnitude.
+TEST(GridGeometry, CellOfIsFloorEverywhere) {
+  const GridGeometry unit(1.0);
+  const auto expectFloor = [&](double v) {
+    const double f = std::floor(v);
+    if (f >= -2147483648.0 && f <= 2147483647.0) {
+      ASSERT_EQ(unit.cellOf(v, 0).x, static_cast<int32_t>(f)) << v;
+      ASSERT_EQ(unit.cellOf(0, v).y, static_cast<int32_t>(f)) << v;
+    } else {
+      ASSERT_THROW(unit.cellOf(v, 0), InvalidArgument) << v;
+      ASSERT_THROW(unit.cellOf(0, v), InvalidArgument) << v;
+    }
+  };
+  for (const double v :
+       {0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 1e-300, -1e-300, 2147483647.0, 2147483647.999,
+        2147483648.0, -2147483648.0, -2147483648.0000005, -2147483647.5, 4503599627370496.5, 1e300,
+        -1e300, std::numeric_limits<double>::infinity(),
+        -std::numeric_limits<double>::infinity()}) {
+    expectFloor(v);
+    expectFloor(std::nextafter(v, 1e308));
+    expectFloor(std::nextafter(v, -1e308));
+  }
+  Rng rng(3);
+  for (int i = 0; i < 200000; ++i) {
+    const double v = (rng.uniform() - 0.5) * std::pow(2.0, static_cast<double>(rng() % 40));
+    expectFloor(v);
+    expectFloor(std::round(v));
+  }
+  EXPECT_THROW(unit.cellOf(0, -std::nan("")), InvalidArgument);
 }
 
 }  // namespace
