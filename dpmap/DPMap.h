@@ -21,6 +21,7 @@
 #include "dpmap/ThreadPool.h"
 
 #include <algorithm>
+#include <array>
 #include <climits>
 #include <cstddef>
 #include <cstdint>
@@ -188,7 +189,6 @@ class DPMap final : private PruneListener {
     if (nodes.size() != ops.size()) throw InvalidArgument("DPMap::applyDeltas: sizes differ");
     ++write_epoch_;
     writer_ = kNoNode;
-    int64_t tx0 = INT64_MAX, ty0 = INT64_MAX, tx1 = INT64_MIN, ty1 = INT64_MIN;
     std::size_t n_ops = 0;
     if (listed_.size() < tree_.capacity()) listed_.resize(tree_.capacity(), 0);
     if (++listed_stamp_ == 0) {
@@ -201,17 +201,43 @@ class DPMap final : private PruneListener {
           listed_[nodes[i]] == listed_stamp_)
         throw InvalidArgument("DPMap::applyDeltas: nodes must be distinct, valid leaves");
       listed_[nodes[i]] = listed_stamp_;
-      for (const auto& op : ops[i]) {
-        if (op.particle != i) throw InvalidArgument("DPMap::applyDeltas: ops[i] must be node i's");
-        tx0 = std::min<int64_t>(tx0, op.cell.x >> Grid::kTileBits);
-        tx1 = std::max<int64_t>(tx1, op.cell.x >> Grid::kTileBits);
-        ty0 = std::min<int64_t>(ty0, op.cell.y >> Grid::kTileBits);
-        ty1 = std::max<int64_t>(ty1, op.cell.y >> Grid::kTileBits);
-      }
       n_ops += ops[i].size();
     }
     if (n_ops == 0) return;
     if (n_ops > UINT32_MAX) throw InvalidArgument("DPMap::applyDeltas: more than 2^32 ops");
+    const std::size_t n_lanes = pool ? pool->threads() : 1;
+    if (lanes_.size() < n_lanes) lanes_.resize(n_lanes);
+    // Lane k takes nodes [node_cut_[k], node_cut_[k+1]) (near equal numbers of ops) to check
+    // their ops and find the tiles they fall in, and below to sort them.
+    node_cut_.assign(n_lanes + 1, nodes.size());
+    node_cut_[0] = 0;
+    for (std::size_t i = 0, k = 1, seen = 0; i < nodes.size() && k < n_lanes; ++i) {
+      seen += ops[i].size();
+      while (k < n_lanes && seen * n_lanes >= n_ops * k) node_cut_[k++] = i + 1;
+    }
+    forLanes(pool, n_lanes, [&](std::size_t k) {
+      int32_t x0 = INT32_MAX, y0 = INT32_MAX, x1 = INT32_MIN, y1 = INT32_MIN;
+      bool own = true;
+      for (std::size_t i = node_cut_[k]; i < node_cut_[k + 1]; ++i)
+        for (const auto& op : ops[i]) {
+          own = own && op.particle == i;
+          x0 = std::min(x0, op.cell.x >> Grid::kTileBits);
+          x1 = std::max(x1, op.cell.x >> Grid::kTileBits);
+          y0 = std::min(y0, op.cell.y >> Grid::kTileBits);
+          y1 = std::max(y1, op.cell.y >> Grid::kTileBits);
+        }
+      lanes_[k].box = {x0, y0, x1, y1};
+      lanes_[k].own = own;
+    });
+    int64_t tx0 = INT64_MAX, ty0 = INT64_MAX, tx1 = INT64_MIN, ty1 = INT64_MIN;
+    for (std::size_t k = 0; k < n_lanes; ++k) {
+      if (!lanes_[k].own) throw InvalidArgument("DPMap::applyDeltas: ops[i] must be node i's");
+      if (lanes_[k].box[0] > lanes_[k].box[2]) continue;  // no ops
+      tx0 = std::min<int64_t>(tx0, lanes_[k].box[0]);
+      ty0 = std::min<int64_t>(ty0, lanes_[k].box[1]);
+      tx1 = std::max<int64_t>(tx1, lanes_[k].box[2]);
+      ty1 = std::max<int64_t>(ty1, lanes_[k].box[3]);
+    }
     leaf_.resize(nodes.size());
     // Searches can be done ahead (in batches) when every node and parent is in a fresh index,
     // as in the filter; the key is what applyOne looks up: a merged node's own pre-order, a
@@ -226,8 +252,6 @@ class DPMap final : private PruneListener {
       leaf_[i] = {nodes[i], n.parent, indexed ? pre_[nodes[i]] : 0, batched ? pre_[searched] : 0,
                   indexed,  merged};
     }
-    const std::size_t n_lanes = pool ? pool->threads() : 1;
-    if (lanes_.size() < n_lanes) lanes_.resize(n_lanes);
     const int64_t w = tx1 - tx0 + 1, h = ty1 - ty0 + 1;
     if (w * h > (int64_t{1} << 22)) {  // scattered beyond any scan: node by node, one thread
       Lane& lane = lanes_[0];
@@ -247,12 +271,6 @@ class DPMap final : private PruneListener {
                                       ((c.x >> Grid::kTileBits) - tx0));
     };
     const std::size_t n_buckets = static_cast<std::size_t>(w * h);
-    node_cut_.assign(n_lanes + 1, nodes.size());
-    node_cut_[0] = 0;
-    for (std::size_t i = 0, k = 1, seen = 0; i < nodes.size() && k < n_lanes; ++i) {
-      seen += ops[i].size();
-      while (k < n_lanes && seen * n_lanes >= n_ops * k) node_cut_[k++] = i + 1;
-    }
     if (hist_.size() < n_lanes) hist_.resize(n_lanes);
     forLanes(pool, n_lanes, [&](std::size_t k) {
       auto& hist = hist_[k];
@@ -337,6 +355,7 @@ class DPMap final : private PruneListener {
     // the lane's next one goes). A new node's list is allocated once at its size (grown by
     // doubling, they held some 7 MB more on loop5); a merged node's list, which grows step
     // after step, still grows geometrically, or each step would copy it whole.
+    list_.resize(nodes.size());
     for (std::size_t i = 0; i < nodes.size(); ++i) {
       std::size_t created = 0;
       for (std::size_t k = 0; k < n_lanes; ++k) created += lanes_[k].created[i];
@@ -347,6 +366,7 @@ class DPMap final : private PruneListener {
       if (need > cells.capacity())
         cells.reserve(cells.empty() ? need : std::max(need, 2 * cells.capacity()));
       cells.resize(need);
+      list_[i] = cells.data();
       for (std::size_t k = 0; k < n_lanes; ++k) {
         const std::size_t n = lanes_[k].created[i];
         lanes_[k].created[i] = at;
@@ -358,7 +378,7 @@ class DPMap final : private PruneListener {
       for (std::size_t q = cut_[k]; q < cut_[k + 1]; ++q)
         if (created_[q]) {
           const DeltaOp<Cell>& op = *order_[q];
-          tree_.node(nodes[op.particle]).cells[next[op.particle]++] = op.cell;
+          list_[op.particle][next[op.particle]++] = op.cell;
         }
     });
   }
@@ -524,6 +544,8 @@ class DPMap final : private PruneListener {
     std::vector<Slot*> dirty;
     std::size_t entries = 0;
     std::vector<std::size_t> created;  // entries created, by index in applyDeltas' nodes
+    std::array<int32_t, 4> box{};      // tiles its ops fall in (x0, y0, x1, y1), and whether
+    bool own = true;                   // every op of node i says particle i
     bool tail_has_indexed = false;
     void begin() {
       memo.resize(std::size_t{Grid::kTileSize} * Grid::kTileSize);
@@ -876,6 +898,7 @@ class DPMap final : private PruneListener {
   std::vector<const DeltaOp<Cell>*> order_;
   std::vector<std::size_t> cut_;
   std::vector<uint8_t> created_;  // applyDeltas: order_[q] created its node's entry
+  std::vector<CellIndex*> list_;  // applyDeltas: node i's cell list
   std::vector<Leaf> leaf_;        // applyDeltas: its nodes
   std::vector<uint32_t> listed_;  // applyDeltas: node listed in this call
   uint32_t listed_stamp_ = 0;

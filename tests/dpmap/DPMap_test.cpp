@@ -205,7 +205,8 @@ bool sameValue(const PenetrationCell& a, const PenetrationCell& b) {
 
 template <class Cell>
 void runDeltaOracle(std::size_t threads, uint64_t seed, bool prune_first = false,
-                    std::size_t P = 12, int region = 90 /* 90 x 90 cells: ~36 tiles */) {
+                    std::size_t P = 12, int region = 90 /* 90 x 90 cells: ~36 tiles */,
+                    int32_t far = 0 /* > 0: some far cells are (far, far) */) {
   using Oracle = std::map<CellIndex, Cell>;
   Rng rng(seed);
   ThreadPool pool(threads);
@@ -240,6 +241,7 @@ void runDeltaOracle(std::size_t threads, uint64_t seed, bool prune_first = false
         y = std::clamp(y + static_cast<int>(rng() % 3) - 1, -region / 2, region / 2);
         CellIndex c{x, y};
         if (rng() % 300 == 0) c = {static_cast<int32_t>(rng() % 3000) - 1500, 7};
+        if (far > 0 && rng() % 600 == 0) c = {far, far};
         const Cell d = randomDelta(static_cast<Cell*>(nullptr), rng);
         ops[i].push_back({c, static_cast<uint32_t>(i), d});
         Cell& v = next_oracle[i][c];  // Cell{} if the particle never saw c
@@ -308,6 +310,40 @@ TEST(DPMapOracle, AppliedDeltasInCrowdedCells) {
       runDeltaOracle<PenetrationCell>(threads, 80 + threads, prune_first, 48, 24);
       runDeltaOracle<BinaryCell>(threads, 90 + threads, prune_first, 48, 24);
     }
+}
+// Ops of one step spread over more than 2^22 tiles (a cell 2,100 tiles away diagonally) are
+// applied node by node instead of sorted by tile; the maps must be the same.
+TEST(DPMapOracle, AppliedDeltasScatteredOverTheGrid) {
+  runDeltaOracle<PenetrationCell>(2, 101, true, 12, 90, 2100 * 16);
+  runDeltaOracle<BinaryCell>(1, 102, false, 12, 90, 2100 * 16);
+}
+// Bad calls are refused before anything is applied.
+TEST(DPMapDeltas, RefusesOpsOfAnotherNodeAndNonLeaves) {
+  ThreadPool pool(2);
+  DPMap<PenetrationCell> m;
+  const NodeId root = m.tree().addRoot({0, 0, 0});
+  const NodeId a = m.tree().addChild(root, {0, 0, 0}, 0, 1);
+  const NodeId b = m.tree().addChild(root, {0, 0, 0}, 0, 1);
+  using Op = DeltaOp<PenetrationCell>;
+  std::vector<std::vector<Op>> ops(2);
+  for (int k = 0; k < 3000; ++k) {  // enough for both lanes to check ops
+    ops[0].push_back({{k % 50, k / 50}, 0, {1, 0}});
+    ops[1].push_back({{k % 40, 3}, 1, {0.5f, 1}});
+  }
+  ops[1][2999].particle = 0;  // the last op of the second lane's node says the first node
+  EXPECT_THROW(m.applyDeltas({a, b}, ops, &pool), InvalidArgument);
+  ops[1][2999].particle = 1;
+  EXPECT_THROW(m.applyDeltas({a, a}, ops, &pool), InvalidArgument);     // not distinct
+  EXPECT_THROW(m.applyDeltas({root, b}, ops, &pool), InvalidArgument);  // not a leaf
+  EXPECT_THROW(m.applyDeltas({a}, ops, &pool), InvalidArgument);        // sizes differ
+  EXPECT_EQ(m.entryCount(), 0u);
+  EXPECT_TRUE(m.tree().node(a).cells.empty());
+  EXPECT_TRUE(m.tree().node(b).cells.empty());
+  m.applyDeltas({a, b}, ops, &pool);
+  m.prepareReads();
+  ASSERT_NE(m.read(b, {7, 3}), nullptr);
+  EXPECT_FLOAT_EQ(m.read(b, {7, 3})->h, 75.0f);  // 3000 / 40 ops on each of 40 cells
+  EXPECT_EQ(m.read(a, {7, 3}) != nullptr, true);
 }
 TEST(DPMapOracle, AppliedDeltasAfterThePrune) {
   for (const std::size_t threads : {1, 2, 5}) {
