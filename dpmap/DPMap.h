@@ -419,6 +419,12 @@ class DPMap final : private PruneListener {
       prune_stamp_ = 1;
     }
     tree_.prune(old_leaves, leaves, *this, report);
+    // What becomes of each node's entries, looked up once per entry by applyPrune.
+    fate_.resize(depth_key_.size());
+    for (NodeId id = 0; id < fate_.size(); ++id) {
+      const bool deleted = gone_[id] == prune_stamp_ && alias_[id] == kNoNode;
+      fate_[id] = {deleted ? kNoNode : resolve(id), depth_key_[id]};
+    }
     rebuildIndex();
     applyPrune();
     sortDirtyCells();
@@ -725,7 +731,11 @@ class DPMap final : private PruneListener {
   struct CellLane {
     std::vector<Entry> merge_buf;
     std::vector<uint32_t> open;
-    std::vector<uint32_t> seen, seen_at;  // by node id: has an entry in the cell at hand
+    struct Seen {
+      uint32_t stamp = 0;  ///< == cell_stamp: the node has an entry in the cell at hand ...
+      uint32_t at = 0;     ///< ... at this index
+    };
+    std::vector<Seen> seen;  // by node id
     uint32_t cell_stamp = 0;
     std::size_t removed = 0;       // entries dropped
     std::vector<NodeId> repeated;  // one item per cell a survivor now lists twice
@@ -798,12 +808,9 @@ class DPMap final : private PruneListener {
     }
     forDirtyCells([&](CellLane& lane, Slot* s) {
       if (!(s->flags & kPruned)) return;
-      if (lane.seen.size() < n_nodes) {
-        lane.seen.resize(n_nodes, 0);
-        lane.seen_at.resize(n_nodes, 0);
-      }
+      if (lane.seen.size() < n_nodes) lane.seen.resize(n_nodes);
       if (++lane.cell_stamp == 0) {
-        std::fill(lane.seen.begin(), lane.seen.end(), 0);
+        std::fill(lane.seen.begin(), lane.seen.end(), typename CellLane::Seen{});
         lane.cell_stamp = 1;
       }
       auto& e = s->entries;
@@ -814,21 +821,22 @@ class DPMap final : private PruneListener {
       for (std::size_t i = 0; i < e.size(); ++i) {
         if (i == s->sorted) head = out;
         const Entry en = e[i];
-        if (gone_[en.node] == prune_stamp_ && alias_[en.node] == kNoNode) {  // deleted
+        const Fate fate = fate_[en.node];
+        const NodeId f = fate.into;
+        if (f == kNoNode) {  // deleted
           ++lane.removed;
           continue;
         }
-        const uint32_t depth_key = depth_key_[en.node];
-        const NodeId f = resolve(en.node);
-        if (lane.seen[f] == lane.cell_stamp) {  // the survivor already has an entry here
-          Entry& kept = e[lane.seen_at[f]];
+        const uint32_t depth_key = fate.depth_key;
+        auto& seen = lane.seen[f];
+        if (seen.stamp == lane.cell_stamp) {  // the survivor already has an entry here
+          Entry& kept = e[seen.at];
           if (depth_key > kept.up) kept = {f, depth_key, en.value};
           ++lane.removed;
           lane.repeated.push_back(f);
           continue;
         }
-        lane.seen[f] = lane.cell_stamp;
-        lane.seen_at[f] = static_cast<uint32_t>(out);
+        seen = {lane.cell_stamp, static_cast<uint32_t>(out)};
         e[out++] = {f, depth_key, en.value};  // `up` holds the depth key until sorted
       }
       if (s->sorted >= e.size()) head = out;
@@ -908,6 +916,11 @@ class DPMap final : private PruneListener {
   std::vector<uint32_t> gone_;
   std::vector<uint32_t> depth_key_;  // pre-order of every node before the prune
   std::vector<NodeId> alias_;
+  struct Fate {
+    NodeId into;         ///< the node whose entry it becomes (itself if kept), kNoNode: deleted
+    uint32_t depth_key;  ///< its depth_key_
+  };
+  std::vector<Fate> fate_;  // by node id, for applyPrune
   uint32_t prune_stamp_ = 0;
 };
 
