@@ -153,6 +153,16 @@ class BoundedSensorModel final : public dpmap::SensorModel<Cell> {
       }
       return inner.cell(c, was_unknown);
     }
+    void addDeltas(const dpmap::CellIndex* cells, const Cell* deltas, std::size_t n) override {
+      if (n == 0) return;
+      MapBounds::Box next = written;  // all of the cells at once, then one check
+      for (std::size_t i = 0; i < n; ++i) next.add(cells[i].x, cells[i].y);
+      MapBounds::Box all = start;
+      all.add(next);
+      if (all.cells() > bounds.maxCells()) bounds.include(next);  // throws
+      written = next;
+      inner.addDeltas(cells, deltas, n);
+    }
     dpmap::MapUpdate<Cell>& inner;
     MapBounds& bounds;
     const MapBounds::Box start;

@@ -43,6 +43,11 @@ class MapUpdate {
  public:
   virtual ~MapUpdate() = default;
   virtual Cell& cell(CellIndex c, bool* was_unknown = nullptr) = 0;
+  /// Cell::addDelta(cell(cells[i]), deltas[i]) for every i < n, in order: a scan's writes in
+  /// one call, for sensor models that insert deltas (SensorModel::insertsDeltas).
+  virtual void addDeltas(const CellIndex* cells, const Cell* deltas, std::size_t n) {
+    for (std::size_t i = 0; i < n; ++i) Cell::addDelta(cell(cells[i]), deltas[i]);
+  }
 };
 
 /// Scores an observation against a particle's map and writes it into a new node's map
@@ -87,6 +92,14 @@ class DeltaRecorder final : public MapUpdate<Cell> {
       throw InvalidArgument("a sensor model that inserts deltas cannot ask was_unknown");
     out_.push_back({c, particle_, Cell{}});
     return out_.back().delta;
+  }
+  /// Each delta recorded as it is (the sum of a zero delta and it).
+  void addDeltas(const CellIndex* cells, const Cell* deltas, std::size_t n) override {
+    for (std::size_t i = 0; i < n; ++i) {
+      Cell d{};
+      Cell::addDelta(d, deltas[i]);
+      out_.push_back({cells[i], particle_, d});
+    }
   }
 
  private:

@@ -227,11 +227,15 @@ void PenetrationModel::insert(const dpmap::Pose2& pose,
       });
     }
   }
+  thread_local std::vector<dpmap::CellIndex> cells;
+  thread_local std::vector<dpmap::PenetrationCell> deltas;
+  cells.clear();
+  deltas.clear();
   for (const auto& [c, sum] : sums.items()) {
-    dpmap::PenetrationCell& cell = map.cell(c);
-    cell.d_m += static_cast<float>(sum.d_m);
-    cell.h += static_cast<float>(sum.h);
+    cells.push_back(c);
+    deltas.push_back({static_cast<float>(sum.d_m), static_cast<float>(sum.h)});
   }
+  map.addDeltas(cells.data(), deltas.data(), cells.size());
 }
 
 }  // namespace dpslam::models

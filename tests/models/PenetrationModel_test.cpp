@@ -154,5 +154,46 @@ TEST(PenetrationModel, InsertWritesEachCellOnceWithTheSumOfItsRays) {
   }
 }
 
+// The filter records a scan's insert (DeltaRecorder, one addDeltas call) and applies all the
+// recorded deltas at once (DPMap::applyDeltas): the map must be exactly the one the same
+// insert writes through the node's own MapUpdate (MapUpdate's default addDeltas, cell by cell).
+TEST(PenetrationModel, RecordedInsertEqualsTheDirectOne) {
+  const dpmap::Pose2 first{0.1, 0.05, 0.02}, second{0.37, -0.21, 0.3};
+  PenetrationOptions o;
+  o.resolution_m = 0.05;
+  RangeScanData a = roomScan(first, 2.0), b = roomScan(second, 2.0);
+  b.beams[4].no_return = true;
+  dpmap::DPMap<dpmap::PenetrationCell> direct, recorded;
+  std::vector<dpmap::NodeId> leaf;
+  for (auto* m : {&direct, &recorded}) {
+    const dpmap::NodeId root = m->tree().addRoot(first);
+    dpmap::NodeMapUpdate<dpmap::PenetrationCell> update(*m, root);
+    PenetrationModel(o, a).insert(first, update);  // a shared first scan to add to
+    leaf.push_back(m->tree().addChild(root, second, 0, 1));
+  }
+  dpmap::NodeMapUpdate<dpmap::PenetrationCell> update(direct, leaf[0]);
+  PenetrationModel(o, b).insert(second, update);
+  std::vector<std::vector<dpmap::DeltaOp<dpmap::PenetrationCell>>> ops(1);
+  dpmap::DeltaRecorder<dpmap::PenetrationCell> recorder(ops[0], 0);
+  PenetrationModel(o, b).insert(second, recorder);
+  recorded.applyDeltas({leaf[1]}, ops);
+  direct.prepareReads();
+  recorded.prepareReads();
+  ASSERT_EQ(direct.entryCount(), recorded.entryCount());
+  ASSERT_GT(ops[0].size(), 100u);
+  std::size_t compared = 0;
+  direct.cells().forEachCell([&](dpmap::CellIndex c, const auto&) {
+    const dpmap::PenetrationCell* want = direct.read(leaf[0], c);
+    const dpmap::PenetrationCell* got = recorded.read(leaf[1], c);
+    ASSERT_EQ(want == nullptr, got == nullptr);
+    if (want) {
+      EXPECT_EQ(want->d_m, got->d_m);  // bit for bit
+      EXPECT_EQ(want->h, got->h);
+      ++compared;
+    }
+  });
+  EXPECT_GT(compared, 100u);
+}
+
 }  // namespace
 }  // namespace dpslam::models
