@@ -268,6 +268,27 @@ void runDeltaOracle(std::size_t threads, uint64_t seed, bool prune_first = false
     std::size_t entries = 0;
     m.cells().forEachCell([&](CellIndex, const auto& slot) { entries += slot.entries.size(); });
     ASSERT_EQ(m.entryCount(), entries) << "generation " << g;
+    if (P <= 16) {  // every link is the nearest earlier entry of an ancestor (O(entries^2) check)
+      const auto isAncestor = [&](NodeId a, NodeId n) {
+        for (n = m.tree().node(n).parent; n != kNoNode; n = m.tree().node(n).parent)
+          if (n == a) return true;
+        return false;
+      };
+      m.cells().forEachCell([&](CellIndex c, const auto& slot) {
+        const auto& e = slot.entries;
+        ASSERT_EQ(slot.sorted, e.size());
+        for (uint32_t i = 0; i < e.size(); ++i) {
+          uint32_t want = DPMap<Cell>::Grid::kNoUp;
+          for (uint32_t j = i; j-- > 0;)
+            if (isAncestor(e[j].node, e[i].node)) {
+              want = j;
+              break;
+            }
+          ASSERT_EQ(e[i].up, want)
+              << "gen " << g << " cell " << c.x << "," << c.y << " entry " << i;
+        }
+      });
+    }
     std::vector<const Cell*> many(touched.size());
     for (std::size_t i = 0; i < P; ++i) {
       NodeMapView<Cell>(m, leaves[i]).readMany(touched.data(), touched.size(), many.data());
