@@ -339,6 +339,44 @@ TEST(DPMapOracle, AppliedDeltasScatteredOverTheGrid) {
   runDeltaOracle<BinaryCell>(1, 102, false, 12, 90, 2100 * 16);
 }
 // Bad calls are refused before anything is applied.
+// A particle that wrote directly (write(), after the index was built) has its own entry in the
+// cell's unsorted tail, not last: its deltas must go into that entry, found by the tail scan,
+// both in a short cell and in one with more than 8 sorted entries (searched ahead).
+TEST(DPMapDeltas, MergedNodeAddsToItsOwnEntryInTheTail) {
+  for (const int sorted_siblings : {2, 12}) {
+    DPMap<PenetrationCell> m;
+    const NodeId root = m.tree().addRoot({0, 0, 0});
+    const CellIndex c{3, 4};
+    m.write(root, c) = {1.0f, 0.0f};
+    std::vector<NodeId> others;
+    for (int k = 0; k < sorted_siblings; ++k) {
+      others.push_back(m.tree().addChild(root, {0, 0, 0}, 0, 1));
+      m.write(others.back(), c) = {0.5f, static_cast<float>(k)};
+    }
+    const NodeId a = m.tree().addChild(root, {0, 0, 0}, 0, 1);
+    const NodeId b = m.tree().addChild(root, {0, 0, 0}, 0, 1);
+    m.prepareReads();  // the siblings' entries sorted; a and b indexed, without entries here
+    m.write(a, c) = {2.0f, 1.0f};  // tail: a's entry, then b's
+    m.write(b, c) = {3.0f, 0.0f};
+    const std::size_t entries = m.entryCount();
+    std::vector<std::vector<DeltaOp<PenetrationCell>>> ops(1);
+    ops[0] = {{c, 0, {0.25f, 1.0f}}, {{9, 9}, 0, {1.0f, 0.0f}}};
+    m.applyDeltas({a}, ops);
+    EXPECT_EQ(m.entryCount(), entries + 1) << sorted_siblings;  // only (9, 9) is new
+    m.prepareReads();
+    ASSERT_NE(m.read(a, c), nullptr);
+    EXPECT_EQ(m.read(a, c)->d_m, 2.25f) << sorted_siblings;
+    EXPECT_EQ(m.read(a, c)->h, 2.0f) << sorted_siblings;
+    EXPECT_EQ(m.read(b, c)->d_m, 3.0f);
+    EXPECT_EQ(m.read(root, c)->d_m, 1.0f);
+    for (std::size_t k = 0; k < others.size(); ++k)
+      EXPECT_EQ(m.read(others[k], c)->h, static_cast<float>(k));
+    ASSERT_NE(m.read(a, {9, 9}), nullptr);
+    EXPECT_EQ(m.read(a, {9, 9})->d_m, 1.0f);
+    EXPECT_EQ(m.read(b, {9, 9}), nullptr);
+  }
+}
+
 TEST(DPMapDeltas, RefusesOpsOfAnotherNodeAndNonLeaves) {
   ThreadPool pool(2);
   DPMap<PenetrationCell> m;
