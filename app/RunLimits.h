@@ -146,10 +146,7 @@ class BoundedSensorModel final : public dpmap::SensorModel<Cell> {
           c.y > written.y1) {
         MapBounds::Box next = written;
         next.add(c.x, c.y);
-        MapBounds::Box all = start;
-        all.add(next);
-        if (all.cells() > bounds.maxCells()) bounds.include(next);  // throws
-        written = next;
+        grow(next);
       }
       return inner.cell(c, was_unknown);
     }
@@ -157,11 +154,15 @@ class BoundedSensorModel final : public dpmap::SensorModel<Cell> {
       if (n == 0) return;
       MapBounds::Box next = written;  // all of the cells at once, then one check
       for (std::size_t i = 0; i < n; ++i) next.add(cells[i].x, cells[i].y);
+      grow(next);
+      inner.addDeltas(cells, deltas, n);
+    }
+    /// The insert's box becomes `next`, or UserError if the map would outgrow the limit.
+    void grow(const MapBounds::Box& next) {
       MapBounds::Box all = start;
       all.add(next);
       if (all.cells() > bounds.maxCells()) bounds.include(next);  // throws
       written = next;
-      inner.addDeltas(cells, deltas, n);
     }
     dpmap::MapUpdate<Cell>& inner;
     MapBounds& bounds;

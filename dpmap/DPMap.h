@@ -408,8 +408,9 @@ class DPMap final : private PruneListener {
     // recorded during the tree's prune and applied per cell afterwards, in one pass over each
     // affected cell that also links its entries by the pruned tree's index.
     rebuildIndex();
-    depth_key_ = pre_;
     const std::size_t n = tree_.capacity();
+    fate_.resize(n);
+    for (NodeId id = 0; id < n; ++id) fate_[id].depth_key = pre_[id];
     if (gone_.size() < n) {
       gone_.resize(n, 0);
       alias_.resize(n, kNoNode);
@@ -420,10 +421,9 @@ class DPMap final : private PruneListener {
     }
     tree_.prune(old_leaves, leaves, *this, report);
     // What becomes of each node's entries, looked up once per entry by applyPrune.
-    fate_.resize(depth_key_.size());
-    for (NodeId id = 0; id < fate_.size(); ++id) {
+    for (NodeId id = 0; id < n; ++id) {
       const bool deleted = gone_[id] == prune_stamp_ && alias_[id] == kNoNode;
-      fate_[id] = {deleted ? kNoNode : resolve(id), depth_key_[id]};
+      fate_[id].into = deleted ? kNoNode : resolve(id);
     }
     rebuildIndex();
     applyPrune();
@@ -434,8 +434,8 @@ class DPMap final : private PruneListener {
   /// Approximate heap bytes of the tree, the grid and the read index.
   std::size_t memoryBytes() const {
     return tree_.memoryBytes() + grid_.memoryBytes() +
-           (pre_.capacity() + end_.capacity() + stamp_.capacity() + depth_key_.capacity()) *
-               sizeof(uint32_t);
+           (pre_.capacity() + end_.capacity() + stamp_.capacity()) * sizeof(uint32_t) +
+           fate_.capacity() * sizeof(Fate);
   }
 
   /// Total number of entries in the observation map.
@@ -914,11 +914,10 @@ class DPMap final : private PruneListener {
   // Pruning scratch, by node id: deleted or merged away in prune number `prune_stamp_` (with
   // the survivor in alias_, kNoNode if deleted).
   std::vector<uint32_t> gone_;
-  std::vector<uint32_t> depth_key_;  // pre-order of every node before the prune
   std::vector<NodeId> alias_;
   struct Fate {
-    NodeId into;         ///< the node whose entry it becomes (itself if kept), kNoNode: deleted
-    uint32_t depth_key;  ///< its depth_key_
+    NodeId into = kNoNode;   ///< the node whose entry it becomes (itself if kept), kNoNode: deleted
+    uint32_t depth_key = 0;  ///< its pre-order before the prune: the deeper node wins a collision
   };
   std::vector<Fate> fate_;  // by node id, for applyPrune
   uint32_t prune_stamp_ = 0;
