@@ -1,6 +1,7 @@
 # The DP-Mapping core: ancestry tree, observation map, particle filter. No file I/O.
 add_library(dpmap
   AncestryTree.cpp
+  PoseOrder.cpp
   Resampling.cpp
   ThreadPool.cpp
 )

@@ -356,6 +356,63 @@ TEST(ParticleFilter, PrescoringFullyScoresOnlyTheBestProposals) {
   }
 }
 
+// Proposals are scored in the Z-order of their poses (PoseOrder), not in index order; each
+// must still get its own score, with and without pre-scoring.
+TEST(ParticleFilter, EveryProposalGetsItsOwnScoreInAnyScoringOrder) {
+  for (const std::size_t keep : {0u, 2u}) {
+    FilterOptions opt;
+    opt.particles = 40;
+    opt.proposals_per_particle = keep ? 3 : 1;
+    opt.prescore_keep = keep;
+    opt.prescore_per_particle = true;
+    opt.selection = FilterOptions::Selection::kPerParticle;
+    opt.resample_ess_fraction = 0;  // never resample: particle i keeps a proposal of its own
+    opt.threads = 1;
+    ParticleFilter<BinaryCell> pf(opt, {0, 0, 0});
+    Rng rng(5);
+    const auto f = [](const Pose2& p) { return std::sin(3 * p.x_m) + p.y_m - 0.5 * p.theta_rad; };
+    std::vector<Pose2> scored;  // in the order the full score was called
+    std::vector<Pose2> prescored;
+    pf.generation(
+        [](const Pose2&, Rng& r, uint64_t&) {
+          return Pose2{4 * r.uniform(), 4 * r.uniform(), r.uniform() - 0.5};
+        },
+        [&](const Pose2&, const Pose2& pose, uint64_t, const MapView<BinaryCell>&) {
+          scored.push_back(pose);
+          return f(pose);
+        },
+        [](const Pose2&, const Pose2&, uint64_t, MapUpdate<BinaryCell>&) {}, false, rng,
+        [&](const Pose2&, const Pose2& pose, uint64_t, const MapView<BinaryCell>&) {
+          prescored.push_back(pose);
+          return f(pose);
+        });
+    const auto& ps = pf.particles();
+    ASSERT_EQ(ps.size(), 40u);
+    ASSERT_EQ(scored.size(), keep ? 80u : 40u);
+    // The calls did not come in index order (so the check below is not vacuous)...
+    std::vector<Pose2> mine;
+    for (const auto& p : ps) mine.push_back(p.pose);
+    const auto same = [](const Pose2& a, const Pose2& b) {
+      return a.x_m == b.x_m && a.y_m == b.y_m && a.theta_rad == b.theta_rad;
+    };
+    if (!keep) {
+      EXPECT_FALSE(std::equal(scored.begin(), scored.end(), mine.begin(), same));
+    } else {
+      EXPECT_EQ(prescored.size(), 120u);
+    }
+    // ...yet each particle's weight is its own proposal's score (one proposal each), or with
+    // three proposals at least its chosen one was fully scored.
+    for (std::size_t i = 0; i < ps.size(); ++i) {
+      EXPECT_TRUE(std::any_of(scored.begin(), scored.end(), [&](const Pose2& q) {
+        return same(q, ps[i].pose);
+      })) << i;
+      if (!keep) {
+        EXPECT_NEAR(ps[i].log_weight - ps[0].log_weight, f(ps[i].pose) - f(ps[0].pose), 1e-9) << i;
+      }
+    }
+  }
+}
+
 TEST(ParticleFilter, PrescoringCountsAndThreadInvariance) {
   const auto go = [](std::size_t threads) {
     FilterOptions opt;
