@@ -167,10 +167,13 @@ class ParticleFilter {
 
     // 2. Weight against each particle's own map: w_t ∝ w_{t-1} p(z_t | x_t, m_{t-1})
     //    (thesis eq. 16-17 for the binary sonar model, DP-SLAM 2.0 eq. for penetration).
-    //    Proposals are scored in the Z-order of their poses (PoseOrder): with 10,000 sonar
-    //    particles the weighting late in the run took 21 % less time.
+    //    Proposals are scored in the Z-order of the poses they were drawn from (PoseOrder):
+    //    nearby particles read nearby cells, and the proposals of one particle, or of the
+    //    copies of one particle, come one after the other (in index order) on the same map.
     map_.prepareReads();
-    const std::vector<std::size_t>& order = pose_order_.of(proposals_);
+    from_.resize(N);
+    for (std::size_t j = 0; j < N; ++j) from_[j] = particles_[j / K].pose;
+    const std::vector<std::size_t>& order = pose_order_.of(from_);
     selectProposals(score, prescore, order);
     pool_.parallelFor(N, [&](std::size_t b, std::size_t e) {
       for (std::size_t o = b; o < e; ++o) {
@@ -355,7 +358,7 @@ class ParticleFilter {
   ThreadPool pool_;
   DPMap<Cell> map_;
   std::vector<Particle> particles_, next_;
-  std::vector<Pose2> proposals_;
+  std::vector<Pose2> proposals_, from_;
   PoseOrder pose_order_;
   std::vector<uint64_t> tags_;
   std::vector<double> log_w_, cand_log_w_, w_, quick_;

@@ -356,8 +356,8 @@ TEST(ParticleFilter, PrescoringFullyScoresOnlyTheBestProposals) {
   }
 }
 
-// Proposals are scored in the Z-order of their poses (PoseOrder), not in index order; each
-// must still get its own score, with and without pre-scoring.
+// Proposals are scored in the Z-order of the poses they were drawn from (PoseOrder), not in
+// index order; each must still get its own score, with and without pre-scoring.
 TEST(ParticleFilter, EveryProposalGetsItsOwnScoreInAnyScoringOrder) {
   for (const std::size_t keep : {0u, 2u}) {
     FilterOptions opt;
@@ -371,34 +371,44 @@ TEST(ParticleFilter, EveryProposalGetsItsOwnScoreInAnyScoringOrder) {
     ParticleFilter<BinaryCell> pf(opt, {0, 0, 0});
     Rng rng(5);
     const auto f = [](const Pose2& p) { return std::sin(3 * p.x_m) + p.y_m - 0.5 * p.theta_rad; };
-    std::vector<Pose2> scored;  // in the order the full score was called
-    std::vector<Pose2> prescored;
-    pf.generation(
-        [](const Pose2&, Rng& r, uint64_t&) {
-          return Pose2{4 * r.uniform(), 4 * r.uniform(), r.uniform() - 0.5};
-        },
-        [&](const Pose2&, const Pose2& pose, uint64_t, const MapView<BinaryCell>&) {
-          scored.push_back(pose);
-          return f(pose);
-        },
-        [](const Pose2&, const Pose2&, uint64_t, MapUpdate<BinaryCell>&) {}, false, rng,
-        [&](const Pose2&, const Pose2& pose, uint64_t, const MapView<BinaryCell>&) {
-          prescored.push_back(pose);
-          return f(pose);
-        });
+    std::vector<Pose2> scored, prescored, from;  // in the order the scores were called
+    const auto step = [&] {
+      scored.clear();
+      prescored.clear();
+      from.clear();
+      pf.generation(
+          [](const Pose2& p, Rng& r, uint64_t&) {
+            return Pose2{p.x_m + 4 * r.uniform(), p.y_m + 4 * r.uniform(), r.uniform() - 0.5};
+          },
+          [&](const Pose2& parent, const Pose2& pose, uint64_t, const MapView<BinaryCell>&) {
+            scored.push_back(pose);
+            from.push_back(parent);
+            return f(pose);
+          },
+          [](const Pose2&, const Pose2&, uint64_t, MapUpdate<BinaryCell>&) {}, false, rng,
+          [&](const Pose2&, const Pose2& pose, uint64_t, const MapView<BinaryCell>&) {
+            prescored.push_back(pose);
+            return f(pose);
+          });
+    };
+    step();  // from one pose to 40
+    std::vector<Pose2> parents;
+    std::vector<double> before;
+    for (const auto& p : pf.particles()) {
+      parents.push_back(p.pose);
+      before.push_back(p.log_weight);
+    }
+    step();
     const auto& ps = pf.particles();
     ASSERT_EQ(ps.size(), 40u);
     ASSERT_EQ(scored.size(), keep ? 80u : 40u);
-    // The calls did not come in index order (so the check below is not vacuous)...
-    std::vector<Pose2> mine;
-    for (const auto& p : ps) mine.push_back(p.pose);
+    EXPECT_EQ(prescored.size(), keep ? 120u : 0u);
     const auto same = [](const Pose2& a, const Pose2& b) {
       return a.x_m == b.x_m && a.y_m == b.y_m && a.theta_rad == b.theta_rad;
     };
+    // The calls did not come in index order (so the check below is not vacuous)...
     if (!keep) {
-      EXPECT_FALSE(std::equal(scored.begin(), scored.end(), mine.begin(), same));
-    } else {
-      EXPECT_EQ(prescored.size(), 120u);
+      EXPECT_FALSE(std::equal(from.begin(), from.end(), parents.begin(), same));
     }
     // ...yet each particle's weight is its own proposal's score (one proposal each), or with
     // three proposals at least its chosen one was fully scored.
@@ -407,7 +417,9 @@ TEST(ParticleFilter, EveryProposalGetsItsOwnScoreInAnyScoringOrder) {
         return same(q, ps[i].pose);
       })) << i;
       if (!keep) {
-        EXPECT_NEAR(ps[i].log_weight - ps[0].log_weight, f(ps[i].pose) - f(ps[0].pose), 1e-9) << i;
+        EXPECT_NEAR(ps[i].log_weight - ps[0].log_weight,
+                    before[i] - before[0] + f(ps[i].pose) - f(ps[0].pose), 1e-9)
+            << i;
       }
     }
   }
