@@ -9,7 +9,9 @@ namespace dpmap {
 /// entry for a particle's ancestry is unknown.
 struct BinaryCell {
   enum State : uint8_t { kFree = 0, kOccupied = 1 };
-  State state = kFree;
+  /// No member initialiser, so that map entries can be packed (detail::CellEntry): a
+  /// value-initialised BinaryCell{} is free; never leave one default-initialised.
+  State state;
   bool occupied() const { return state == kOccupied; }
   friend bool operator==(BinaryCell a, BinaryCell b) { return a.state == b.state; }
 

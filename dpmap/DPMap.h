@@ -605,7 +605,7 @@ class DPMap final : private PruneListener {
         return false;
       }
     }
-    Cell init;
+    Cell init{};
     bool unchanged = false;
     Inherited* memo = use_memo ? &lane.memo[localIndex(op.cell)] : nullptr;
     // Parents do not write during applyDeltas, so a remembered value stays right.
