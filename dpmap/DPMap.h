@@ -403,14 +403,19 @@ class DPMap final : private PruneListener {
     // Merges move entries anywhere in a cell: no node may use the fast path across a prune.
     ++write_epoch_;
     writer_ = kNoNode;
-    // Index every node as the tree is now and keep that pre-order: where merged nodes collide
-    // in a cell, the deeper one (larger pre-order) wins. Deletions and merges are only
-    // recorded during the tree's prune and applied per cell afterwards, in one pass over each
-    // affected cell that also links its entries by the pruned tree's index.
-    rebuildIndex();
+    // Where merged nodes collide in a cell, the deeper one (larger pre-order) wins. The index
+    // built after the last writes tells which: adding leaves reordered no node in it, and the
+    // leaves added since have no entries. Only when a node with entries is missing from it
+    // (written since, without indexWrites) is the tree indexed as it is now. Deletions and
+    // merges are only recorded during the tree's prune and applied per cell afterwards, in one
+    // pass over each affected cell that also links its entries by the pruned tree's index.
     const std::size_t n = tree_.capacity();
     fate_.resize(n);
-    for (NodeId id = 0; id < n; ++id) fate_[id].depth_key = pre_[id];
+    bool indexed = index_valid_;
+    for (NodeId id = 0; id < n && indexed; ++id)
+      indexed = !tree_.valid(id) || tree_.node(id).cells.empty() || isIndexed(id);
+    if (!indexed) rebuildIndex();
+    for (NodeId id = 0; id < n; ++id) fate_[id].depth_key = isIndexed(id) ? pre_[id] : 0;
     if (gone_.size() < n) {
       gone_.resize(n, 0);
       alias_.resize(n, kNoNode);
@@ -918,6 +923,7 @@ class DPMap final : private PruneListener {
   struct Fate {
     NodeId into = kNoNode;   ///< the node whose entry it becomes (itself if kept), kNoNode: deleted
     uint32_t depth_key = 0;  ///< its pre-order before the prune: the deeper node wins a collision
+                             ///< (0 for a node without entries)
   };
   std::vector<Fate> fate_;  // by node id, for applyPrune
   uint32_t prune_stamp_ = 0;
