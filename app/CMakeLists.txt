@@ -23,6 +23,7 @@ if(DPSLAM_USE_MIMALLOC)
   # First on the link line: its malloc and operator new take the place of glibc's for the
   # whole process (MRPT, OpenCV and OctoMap included).
   target_link_libraries(dpslam PRIVATE mimalloc)
+  target_compile_definitions(dpslam PRIVATE DPSLAM_USE_MIMALLOC)
 endif()
 target_link_libraries(dpslam PRIVATE dpslam_app dpslam_warnings)
 add_executable(dpslam-rbpf rbpf_main.cpp)

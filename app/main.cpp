@@ -5,8 +5,13 @@
 #include "app/Commands.h"
 
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
+
+#ifdef DPSLAM_USE_MIMALLOC
+#include <mimalloc.h>
+#endif
 
 namespace {
 
@@ -43,6 +48,14 @@ void printHelp() {
 
 int main(int argc, char** argv) {
   dpslam::configureMalloc();
+#ifdef DPSLAM_USE_MIMALLOC
+  // 2 MiB pages for the heap (transparent huge pages, asked for with madvise): a map's entries
+  // spread over hundreds of MB and are read at random, and with 4 KiB pages every other read
+  // also missed the TLB. 10,000 sonar particles: steps 250-300 9 % faster, 17 MB more resident
+  // (README, "Scoring in pose order"). MIMALLOC_LARGE_OS_PAGES=0 turns it off.
+  if (!std::getenv("MIMALLOC_LARGE_OS_PAGES"))
+    mi_option_set_enabled(mi_option_large_os_pages, true);
+#endif
   if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
     printHelp();
     return argc < 2 ? 2 : 0;
