@@ -50,9 +50,10 @@ int main(int argc, char** argv) {
   dpslam::configureMalloc();
 #ifdef DPSLAM_USE_MIMALLOC
   // 2 MiB pages for the heap (transparent huge pages, asked for with madvise): a map's entries
-  // spread over hundreds of MB and are read at random, and with 4 KiB pages every other read
-  // also missed the TLB. 10,000 sonar particles: steps 250-300 9 % faster, 17 MB more resident
-  // (README, "Scoring in pose order"). MIMALLOC_LARGE_OS_PAGES=0 turns it off.
+  // spread over hundreds of MB and are read at random (fewer TLB misses is the likely reason;
+  // this VM has no TLB counters to show it). 10,000 sonar particles: steps 250-300 7 % faster,
+  // 15 MB more resident (README, "Scoring in pose order"). MIMALLOC_LARGE_OS_PAGES=0 turns it
+  // off.
   if (!std::getenv("MIMALLOC_LARGE_OS_PAGES"))
     mi_option_set_enabled(mi_option_large_os_pages, true);
 #endif

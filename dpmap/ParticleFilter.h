@@ -171,9 +171,13 @@ class ParticleFilter {
     //    nearby particles read nearby cells, and the proposals of one particle, or of the
     //    copies of one particle, come one after the other (in index order) on the same map.
     map_.prepareReads();
-    from_.resize(N);
-    for (std::size_t j = 0; j < N; ++j) from_[j] = particles_[j / K].pose;
-    const std::vector<std::size_t>& order = pose_order_.of(from_);
+    from_.resize(P);
+    for (std::size_t i = 0; i < P; ++i) from_[i] = particles_[i].pose;
+    const std::vector<std::size_t>& by_pose = pose_order_.of(from_);
+    order_.resize(N);
+    for (std::size_t o = 0; o < P; ++o)
+      for (std::size_t k = 0; k < K; ++k) order_[o * K + k] = by_pose[o] * K + k;
+    const std::vector<std::size_t>& order = order_;
     selectProposals(score, prescore, order);
     pool_.parallelFor(N, [&](std::size_t b, std::size_t e) {
       for (std::size_t o = b; o < e; ++o) {
@@ -360,6 +364,7 @@ class ParticleFilter {
   std::vector<Particle> particles_, next_;
   std::vector<Pose2> proposals_, from_;
   PoseOrder pose_order_;
+  std::vector<std::size_t> order_;  // the proposals in scoring order
   std::vector<uint64_t> tags_;
   std::vector<double> log_w_, cand_log_w_, w_, quick_;
   std::vector<uint8_t> selected_;
