@@ -63,6 +63,19 @@ NodeId AncestryTree::addChild(NodeId parent, const Pose2& pose, double log_weigh
   return id;
 }
 
+NodeId AncestryTree::addCopy(NodeId of) {
+  if (!valid(of)) throw InvalidArgument("AncestryTree::addCopy: invalid node");
+  const NodeId id = allocate();  // may reallocate nodes_: take references afterwards
+  AncestryNode& n = nodes_[id];
+  const AncestryNode& o = nodes_[of];
+  n.parent = of;
+  n.pose = o.pose;
+  n.log_weight = o.log_weight;
+  n.generation = o.generation;
+  nodes_[of].children.push_back(id);
+  return id;
+}
+
 void AncestryTree::detachFromParent(NodeId id) {
   const NodeId p = nodes_[id].parent;
   if (p == kNoNode) return;

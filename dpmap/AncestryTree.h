@@ -7,7 +7,8 @@
 /// (recursively upwards) and every node with exactly one child is merged with that child, the
 /// child's entries winning where both wrote a cell. Afterwards there are exactly P leaves, every
 /// inner node has at least two children and there are at most 2P-1 nodes, whatever the number
-/// of steps.
+/// of steps. Particles resampled from one proposal share its node: each is an empty leaf
+/// under it (addCopy), so the generation's observation is written once for all of them.
 
 #include "dpmap/Types.h"
 
@@ -73,6 +74,10 @@ class AncestryTree {
   /// Creates a new leaf under `parent` for generation `generation` with the given pose.
   NodeId addChild(NodeId parent, const Pose2& pose, double log_weight, uint64_t generation,
                   uint64_t tag = 0);
+  /// Creates a new leaf under `of` that stands for the same generation: same pose, weight and
+  /// generation, no path point of its own (the particle's path is `of`'s). Particles drawn
+  /// from one proposal share `of`'s map and entries this way, each with a leaf of its own.
+  NodeId addCopy(NodeId of);
 
   /// Makes the tree minimal. `leaves` holds the node of every current particle (one distinct
   /// leaf each); merged leaves are replaced by their survivor in place. `old_leaves` are the

@@ -176,14 +176,15 @@ class DPMap final : private PruneListener {
     return s.entries.back().value;
   }
 
-  /// Applies recorded insert deltas: ops[i] are the deltas of node nodes[i], distinct leaves of
-  /// the tree (fresh nodes, or particles a prune merged with their parent: their entries then
-  /// take the deltas in place). The result is that of nodes[0], nodes[1], ... each writing its
-  /// ops in order through write() and Cell::addDelta; the work is done tile by tile, so each
-  /// cell's entries are visited once for all nodes while they are in cache. With a pool, runs
-  /// of whole tiles go to its threads (a cell belongs to one tile, so to one thread); each
-  /// thread's cell lists are appended in tile order, so the map is the same for any number of
-  /// threads.
+  /// Applies recorded insert deltas: ops[i] are the deltas of node nodes[i], distinct nodes of
+  /// the tree that are leaves or whose children are empty leaves not in `nodes` (fresh nodes,
+  /// or nodes a prune merged with their parent: their entries then take the deltas in place;
+  /// the children are the filter's copies, AncestryTree::addCopy). The result is that of nodes[0],
+  /// nodes[1], ... each writing its ops in order through write() and Cell::addDelta; the work is
+  /// done tile by tile, so each cell's entries are visited once for all nodes while they are in
+  /// cache. With a pool, runs of whole tiles go to its threads (a cell belongs to one tile, so to
+  /// one thread); each thread's cell lists are appended in tile order, so the map is the same for
+  /// any number of threads.
   void applyDeltas(const std::vector<NodeId>& nodes,
                    const std::vector<std::vector<DeltaOp<Cell>>>& ops, ThreadPool* pool = nullptr) {
     if (nodes.size() != ops.size()) throw InvalidArgument("DPMap::applyDeltas: sizes differ");
@@ -196,13 +197,20 @@ class DPMap final : private PruneListener {
       listed_stamp_ = 1;
     }
     for (std::size_t i = 0; i < nodes.size(); ++i) {
-      // Leaves: no node reads through another's entries while they change.
-      if (!tree_.valid(nodes[i]) || !tree_.node(nodes[i]).children.empty() ||
-          listed_[nodes[i]] == listed_stamp_)
-        throw InvalidArgument("DPMap::applyDeltas: nodes must be distinct, valid leaves");
+      if (!tree_.valid(nodes[i]) || listed_[nodes[i]] == listed_stamp_)
+        throw InvalidArgument("DPMap::applyDeltas: nodes must be distinct, valid nodes");
       listed_[nodes[i]] = listed_stamp_;
       n_ops += ops[i].size();
     }
+    // No node reads through another's entries while they change: a node's children, if any,
+    // are leaves without entries that are not written here (the filter's copies).
+    for (NodeId id : nodes)
+      for (NodeId ch : tree_.node(id).children) {
+        const AncestryNode& c = tree_.node(ch);
+        if (!c.children.empty() || !c.cells.empty() || listed_[ch] == listed_stamp_)
+          throw InvalidArgument(
+              "DPMap::applyDeltas: a node's children must be empty leaves it does not write");
+      }
     if (n_ops == 0) return;
     if (n_ops > UINT32_MAX) throw InvalidArgument("DPMap::applyDeltas: more than 2^32 ops");
     const std::size_t n_lanes = pool ? pool->threads() : 1;

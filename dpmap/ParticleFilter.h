@@ -219,46 +219,70 @@ class ParticleFilter {
     auto t3 = Clock::now();
     st.resample_s = seconds(t2, t3);
 
-    // 5. Each new particle is a child of its ancestor's node. Keep the ancestry tree minimal
-    //    (thesis §4.1, figure 19) before it writes: the ancestors nobody drew go first, with
-    //    their entries, so the new ones can reuse the room; a particle that is its ancestor's
-    //    only child is merged with it and will write into the ancestor's entries in place.
+    // 5. Each new particle is a child of its ancestor's node. Particles drawn from the same
+    //    proposal have the same map (their ancestor's map and z_t seen from the same pose):
+    //    they share one node, which takes the write, with an empty leaf each under it
+    //    (AncestryTree::addCopy). Keep the ancestry tree minimal (thesis §4.1, figure 19)
+    //    before it writes: the ancestors nobody drew go first, with their entries, so the new
+    //    ones can reuse the room; a node that is its ancestor's only child is merged with it
+    //    and will write into the ancestor's entries in place.
     old_leaves_.resize(P);
     for (std::size_t i = 0; i < P; ++i) old_leaves_[i] = particles_[i].node;
     next_.resize(P);
     leaves_.resize(P);
+    group_of_.assign(N, kNoGroup);
+    groups_.clear();
+    for (std::size_t i = 0; i < P; ++i) {
+      uint32_t& g = group_of_[ancestors_[i]];
+      if (g == kNoGroup) {
+        g = static_cast<uint32_t>(groups_.size());
+        groups_.push_back({ancestors_[i], i, 0, kNoNode});
+      }
+      ++groups_[g].count;
+    }
     best_ = 0;
     const double uniform = -std::log(static_cast<double>(P));
     for (std::size_t i = 0; i < P; ++i) {
       const std::size_t j = ancestors_[i];
+      Group& g = groups_[group_of_[j]];
       const double lw = st.resampled ? uniform : std::log(w_[picks_[i]]);
-      leaves_[i] =
-          map_.tree().addChild(particles_[j / K].node, proposals_[j], lw, generation_, tags_[j]);
+      if (g.count == 1 || g.shared == kNoNode)
+        g.shared =
+            map_.tree().addChild(particles_[j / K].node, proposals_[j], lw, generation_, tags_[j]);
+      // Copies only come from resampling, where every weight is `uniform`.
+      leaves_[i] = g.count == 1 ? g.shared : map_.tree().addCopy(g.shared);
       next_[i] = {proposals_[j], lw, kNoNode};
       if (w_[picks_[i]] > w_[picks_[best_]]) best_ = i;  // the best surviving candidate
     }
     map_.prune(old_leaves_, leaves_);
     for (std::size_t i = 0; i < P; ++i) next_[i].node = leaves_[i];
+    // A shared node may have been merged into its ancestor: its copies' parent is the survivor.
+    writers_.resize(groups_.size());
+    for (std::size_t g = 0; g < groups_.size(); ++g) {
+      const NodeId first = leaves_[groups_[g].first];
+      writers_[g] = groups_[g].count == 1 ? first : map_.tree().node(first).parent;
+    }
     auto t4 = Clock::now();
     st.prune_s = seconds(t3, t4);
 
-    // 6. Update the map: each particle writes z_t into its node. Sensor models that insert
-    //    deltas are recorded in parallel and applied tile by tile.
+    // 6. Update the map: each group's node takes z_t. Sensor models that insert deltas are
+    //    recorded in parallel and applied tile by tile.
+    const std::size_t G = groups_.size();
     if (insert_deltas) {
-      ops_.resize(P);
-      pool_.parallelFor(P, [&](std::size_t b, std::size_t e) {
-        for (std::size_t i = b; i < e; ++i) {
-          const std::size_t j = ancestors_[i];
-          ops_[i].clear();
-          DeltaRecorder<Cell> rec(ops_[i], static_cast<uint32_t>(i));
+      ops_.resize(G);
+      pool_.parallelFor(G, [&](std::size_t b, std::size_t e) {
+        for (std::size_t g = b; g < e; ++g) {
+          const std::size_t j = groups_[g].proposal;
+          ops_[g].clear();
+          DeltaRecorder<Cell> rec(ops_[g], static_cast<uint32_t>(g));
           insert(particles_[j / K].pose, proposals_[j], tags_[j], rec);
         }
       });
-      map_.applyDeltas(leaves_, ops_, &pool_);
+      map_.applyDeltas(writers_, ops_, &pool_);
     } else {
-      for (std::size_t i = 0; i < P; ++i) {
-        const std::size_t j = ancestors_[i];
-        NodeMapUpdate<Cell> update(map_, leaves_[i]);
+      for (std::size_t g = 0; g < G; ++g) {
+        const std::size_t j = groups_[g].proposal;
+        NodeMapUpdate<Cell> update(map_, writers_[g]);
         insert(particles_[j / K].pose, proposals_[j], tags_[j], update);
       }
     }
@@ -370,7 +394,15 @@ class ParticleFilter {
   std::vector<uint8_t> selected_;
   std::vector<std::size_t> rank_;
   std::vector<std::size_t> candidates_, picks_, ancestors_;
-  std::vector<NodeId> old_leaves_, leaves_;
+  std::vector<NodeId> old_leaves_, leaves_, writers_;
+  /// The particles drawn from one proposal (step 5): they share the node `shared`.
+  struct Group {
+    std::size_t proposal, first, count;  // first: the lowest index of its particles
+    NodeId shared;
+  };
+  static constexpr uint32_t kNoGroup = UINT32_MAX;
+  std::vector<uint32_t> group_of_;  // by proposal
+  std::vector<Group> groups_;
   std::vector<std::vector<DeltaOp<Cell>>> ops_;
   std::size_t best_ = 0;
   uint64_t generation_ = 0;

@@ -118,6 +118,55 @@ TEST(AncestryTree, ThesisFigure19) {
   EXPECT_EQ(t.pathOf(p7).size(), 3u);  // 1, 5, 7
 }
 
+// Copies (particles drawn from one proposal): empty leaves under the node that holds the
+// generation. They read its map, share its path, and prune like any other leaf.
+TEST(AncestryTree, CopiesShareTheirNodesPathAndMap) {
+  Map m;
+  AncestryTree& t = m.tree();
+  const NodeId root = t.addRoot(at(0));
+  const NodeId a = t.addChild(root, at(1), -0.5, 1, 7);
+  const NodeId b = t.addChild(root, at(2), -0.5, 1, 8);
+  std::vector<NodeId> leaves = {t.addCopy(a), t.addCopy(a), t.addCopy(a), b};
+  EXPECT_THROW(t.addCopy(12345), InvalidArgument);
+  m.prune({root}, leaves);
+  EXPECT_EQ(t.checkInvariants(leaves), "");
+  EXPECT_EQ(t.size(), 6u);  // root, a with its three copies, b
+  for (int i = 0; i < 3; ++i) {
+    const AncestryNode& c = t.node(leaves[i]);
+    EXPECT_EQ(c.parent, a);
+    EXPECT_TRUE(c.path.empty());
+    EXPECT_EQ(c.pose.x_m, 1);
+    EXPECT_EQ(c.log_weight, -0.5);
+    EXPECT_EQ(c.generation, 1u);
+    const auto path = t.pathOf(leaves[i]);
+    ASSERT_EQ(path.size(), 1u);
+    EXPECT_EQ(path[0].pose.x_m, 1);
+    EXPECT_EQ(path[0].tag, 7u);
+  }
+  writeCell(m, a, 3, BinaryCell::kOccupied);  // the shared node takes the generation's write
+  writeCell(m, b, 3, BinaryCell::kFree);
+  m.indexWrites();
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(m.read(leaves[i], CellIndex{3, 0})->state, 1);
+  EXPECT_EQ(m.read(leaves[3], CellIndex{3, 0})->state, BinaryCell::kFree);
+
+  // Generation 2: copy 0 dies, copy 1 has two children, copy 2 and b one each.
+  const std::vector<NodeId> old = leaves;
+  leaves = {t.addChild(old[1], at(4), 0, 2), t.addChild(old[1], at(5), 0, 2),
+            t.addChild(old[2], at(6), 0, 2), t.addChild(old[3], at(7), 0, 2)};
+  m.prune(old, leaves);
+  EXPECT_EQ(t.checkInvariants(leaves), "");
+  writeCell(m, leaves[2], 4, BinaryCell::kOccupied);
+  m.indexWrites();
+  const auto path = t.pathOf(leaves[2]);  // a's point, then its own
+  ASSERT_EQ(path.size(), 2u);
+  EXPECT_EQ(path[0].pose.x_m, 1);
+  EXPECT_EQ(path[1].pose.x_m, 6);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(m.read(leaves[i], CellIndex{3, 0})->state, 1);
+  EXPECT_EQ(m.read(leaves[2], CellIndex{4, 0})->state, 1);
+  EXPECT_EQ(m.read(leaves[0], CellIndex{4, 0}), nullptr);
+  EXPECT_EQ(m.read(leaves[3], CellIndex{3, 0})->state, BinaryCell::kFree);
+}
+
 TEST(AncestryTree, RejectsBadArguments) {
   AncestryTree t;
   EXPECT_THROW(t.addRoot({std::nan(""), 0, 0}), InvalidArgument);

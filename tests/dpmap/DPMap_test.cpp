@@ -464,6 +464,22 @@ TEST(DPMap, AppliedDeltasMustBelongToTheirNode) {
   two[1].push_back({{0, 0}, 1, {1, 0}});
   EXPECT_THROW(m.applyDeltas({a, a}, two), InvalidArgument);
   EXPECT_THROW(m.applyDeltas({root, a}, two), InvalidArgument);
+  // A node whose children are empty leaves it does not write (the filter's copies) may write;
+  // its copies then read what it wrote.
+  const NodeId c1 = m.tree().addCopy(a), c2 = m.tree().addCopy(a);
+  std::vector<std::vector<DeltaOp<PenetrationCell>>> one(1);
+  one[0].push_back({{0, 0}, 0, {1, 0}});
+  m.applyDeltas({a}, one);
+  m.indexWrites();
+  ASSERT_NE(m.read(c1, {0, 0}), nullptr);
+  EXPECT_EQ(m.read(c2, {0, 0})->d_m, 1);
+  EXPECT_THROW(m.applyDeltas({a, c1}, two), InvalidArgument);  // c1 would read a's changes
+  // ... but not when a child has entries of its own, or children.
+  m.write(c1, {5, 5}).d_m = 2;
+  EXPECT_THROW(m.applyDeltas({a}, one), InvalidArgument);
+  const NodeId b = m.tree().addChild(root, {0, 0, 0}, 0, 1);
+  m.tree().addChild(m.tree().addCopy(b), {0, 0, 0}, 0, 2);
+  EXPECT_THROW(m.applyDeltas({b}, one), InvalidArgument);
 }
 
 TEST(DPMap, TreeAndEntryCountsStayBoundedOver10000Steps) {

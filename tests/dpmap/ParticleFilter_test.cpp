@@ -9,6 +9,7 @@
 #include <cmath>
 #include <map>
 #include <mutex>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -205,6 +206,35 @@ class NaiveMap final : public MapUpdate<PenetrationCell> {
   std::map<CellIndex, PenetrationCell> cells;
 };
 
+// Compares every particle's map, cell by cell and bit by bit, with a naive full copy: `seed`
+// replayed, then the RaySensor scans of the particle's own path. Returns the cells compared.
+template <class Seed>
+std::size_t expectNaiveMaps(const ParticleFilter<PenetrationCell>& pf, bool deltas, Seed&& seed,
+                            const char* when) {
+  std::size_t compared = 0;
+  for (std::size_t i = 0; i < pf.particles().size(); ++i) {
+    NaiveMap naive;
+    seed(naive);
+    for (const PathPoint& pp : pf.path(i))
+      if (pp.generation >= 1)
+        RaySensor(deltas, static_cast<int>(pp.generation - 1)).insert(pp.pose, naive);
+    std::size_t known = 0;
+    pf.map().cells().forEachCell([&](CellIndex c, const auto&) {
+      const PenetrationCell* got = pf.map().read(pf.particles()[i].node, c);
+      const auto want = naive.cells.find(c);
+      ASSERT_EQ(got != nullptr, want != naive.cells.end())
+          << when << ", particle " << i << ", cell " << c.x << " " << c.y;
+      if (!got) return;
+      ASSERT_EQ(got->d_m, want->second.d_m) << when << ", particle " << i;
+      ASSERT_EQ(got->h, want->second.h) << when << ", particle " << i;
+      ++known;
+    });
+    EXPECT_EQ(known, naive.cells.size()) << when << ", particle " << i;
+    compared += known;
+  }
+  return compared;
+}
+
 // insertShared (hierarchical SLAM's seeded segment map): every particle's map, before and
 // after real steps, is exactly the seed followed by its own lineage's scans, as a naive full
 // copy replayed along the particle's path gives it; for direct and recorded writes, 1 and 7
@@ -224,37 +254,55 @@ TEST(ParticleFilter, InsertSharedSeedsEveryParticlesMapAsANaiveCopyDoes) {
       NaiveMap seed;
       seedScans(seed);
       ASSERT_GT(seed.cells.size(), 100u);
-      const auto check = [&](const char* when) {
-        std::size_t compared = 0;
-        for (std::size_t i = 0; i < P; ++i) {
-          NaiveMap naive;
-          seedScans(naive);
-          for (const PathPoint& pp : pf.path(i))
-            if (pp.generation >= 1)
-              RaySensor(deltas, static_cast<int>(pp.generation - 1)).insert(pp.pose, naive);
-          std::size_t known = 0;
-          pf.map().cells().forEachCell([&](CellIndex c, const auto&) {
-            const PenetrationCell* got = pf.map().read(pf.particles()[i].node, c);
-            const auto want = naive.cells.find(c);
-            ASSERT_EQ(got != nullptr, want != naive.cells.end())
-                << when << ", particle " << i << ", cell " << c.x << " " << c.y;
-            if (!got) return;
-            ASSERT_EQ(got->d_m, want->second.d_m) << when << ", particle " << i;
-            ASSERT_EQ(got->h, want->second.h) << when << ", particle " << i;
-            ++known;
-          });
-          EXPECT_EQ(known, naive.cells.size()) << when << ", particle " << i;
-          compared += known;
-        }
-        return compared;
-      };
-      EXPECT_EQ(check("after the seed"), P * seed.cells.size());
+      EXPECT_EQ(expectNaiveMaps(pf, deltas, seedScans, "after the seed"), P * seed.cells.size());
       NoisyOdometry motion(0.3);
       Rng rng(5);
       for (int t = 0; t < 12; ++t)
         pf.processStep({0.1, 0, 0.05}, motion, RaySensor(deltas, t), rng);
-      EXPECT_GT(check("after 12 steps"), P * seed.cells.size());
+      EXPECT_GT(expectNaiveMaps(pf, deltas, seedScans, "after 12 steps"), P * seed.cells.size());
       EXPECT_THROW(pf.insertShared(seedScans), InvalidArgument);  // only before the first step
+    }
+}
+
+// Particles drawn from one proposal share one node, which takes the write, each with an empty
+// leaf of its own (AncestryTree::addCopy). Resampling at every step, with 1 and 3 proposals
+// per particle and direct and recorded writes: every particle's map is exactly its naive
+// copy, copies happen, and the tree stays minimal.
+TEST(ParticleFilter, ParticlesDrawnFromOneProposalSeeExactlyTheirNaiveMaps) {
+  const auto noSeed = [](MapUpdate<PenetrationCell>&) {};
+  for (const bool deltas : {false, true})
+    for (const std::size_t K : {std::size_t{1}, std::size_t{3}}) {
+      FilterOptions opt;
+      opt.particles = 12;
+      opt.proposals_per_particle = K;
+      opt.resample_ess_fraction = 1;
+      opt.resampling = ResamplingScheme::kMultinomial;
+      opt.threads = 2;
+      ParticleFilter<PenetrationCell> pf(opt, {0, 0, 0});
+      NoisyOdometry motion(0.3);
+      Rng rng(17);
+      std::size_t copies = 0;
+      for (int t = 0; t < 16; ++t) {
+        const StepStats st = pf.processStep({0.1, 0, 0.05}, motion, RaySensor(deltas, t), rng);
+        std::vector<NodeId> leaves;
+        for (std::size_t i = 0; i < opt.particles; ++i) {
+          const Particle& p = pf.particles()[i];
+          leaves.push_back(p.node);
+          copies += pf.map().tree().node(p.node).path.empty();
+          const PathPoint last = pf.path(i).back();  // the particle's own pose, this generation
+          ASSERT_EQ(last.generation, static_cast<uint64_t>(t + 1));
+          ASSERT_TRUE(last.pose.x_m == p.pose.x_m && last.pose.y_m == p.pose.y_m &&
+                      last.pose.theta_rad == p.pose.theta_rad)
+              << "step " << t << ", particle " << i;
+        }
+        ASSERT_EQ(pf.map().tree().checkInvariants(leaves), "") << "step " << t;
+        EXPECT_LE(st.tree_nodes, 2 * opt.particles - 1);
+        if (t % 5 == 4) {
+          const std::string when = "step " + std::to_string(t) + ", K " + std::to_string(K);
+          EXPECT_GT(expectNaiveMaps(pf, deltas, noSeed, when.c_str()), 1000u);
+        }
+      }
+      EXPECT_GT(copies, 16u) << "K " << K;  // some particles were copies at most steps
     }
 }
 
