@@ -30,6 +30,65 @@
 
 namespace dpmap {
 
+/// Answers of one map's reads, remembered for the next reader of the same map: in the filter,
+/// the particles resampled from one proposal (empty leaves of one node) and the K proposals of
+/// one particle read the same map at nearly the same cells, one after the other. Direct-mapped
+/// by cell position (a 128 x 128 window holds no two cells in one item). Valid only while the
+/// map does not change: the filter uses one per thread within one weighting phase.
+template <class Cell>
+class ReadMemo {
+ public:
+  ReadMemo() : items_(std::size_t{1} << (2 * kSideBits)) {}
+  /// Forgets every answer.
+  void restart() {
+    next();
+    pre_ = kNone;
+  }
+  /// Starts answering for the map read under pre-order `pre` (ReadKey::pre): the answers kept
+  /// stay only if they were for the same map.
+  void select(uint32_t pre) {
+    if (pre == pre_) return;
+    next();
+    pre_ = pre;
+  }
+  /// True if nothing was remembered since the last select/restart (no lookup can succeed).
+  bool fresh() const { return fresh_; }
+  /// The remembered answer for c, if any.
+  bool find(CellIndex c, const Cell*& value) const {
+    const Item& it = items_[slot(c)];
+    if (it.stamp != stamp_ || it.x != c.x || it.y != c.y) return false;
+    value = it.value;
+    return true;
+  }
+  void store(CellIndex c, const Cell* value) {
+    items_[slot(c)] = {c.x, c.y, stamp_, value};
+    fresh_ = false;
+  }
+
+ private:
+  static constexpr int kSideBits = 7;
+  static constexpr uint32_t kNone = UINT32_MAX;
+  struct Item {
+    int32_t x = 0, y = 0;
+    uint32_t stamp = 0;  // valid while equal to stamp_
+    const Cell* value = nullptr;
+  };
+  static std::size_t slot(CellIndex c) {
+    constexpr uint32_t mask = (1u << kSideBits) - 1;
+    return ((static_cast<uint32_t>(c.y) & mask) << kSideBits) | (static_cast<uint32_t>(c.x) & mask);
+  }
+  void next() {
+    if (++stamp_ == 0) {  // wrapped: no item may look valid
+      for (Item& it : items_) it.stamp = 0;
+      stamp_ = 1;
+    }
+    fresh_ = true;
+  }
+  std::vector<Item> items_;
+  uint32_t stamp_ = 0, pre_ = kNone;
+  bool fresh_ = true;
+};
+
 template <class Cell>
 class DPMap final : private PruneListener {
  public:
@@ -75,11 +134,47 @@ class DPMap final : private PruneListener {
     if (indexFresh() && node != kNoNode && isIndexed(node)) return {node, pre_[node], epoch_};
     return {node, 0, 0};
   }
+  /// readKey of the nearest ancestor-or-self of `node` that has entries. A node without
+  /// entries reads its parent's map, so the answers are the same as through readKey(node) while
+  /// no node writes; readers of one map (a node's empty leaves) then share one key.
+  ReadKey sharedReadKey(NodeId node) const {
+    while (node != kNoNode && tree_.node(node).cells.empty() && tree_.node(node).parent != kNoNode)
+      node = tree_.node(node).parent;
+    return readKey(node);
+  }
   /// read(key.node, c).
   const Cell* read(const ReadKey& key, CellIndex c) const {
     if (key.epoch == 0 || key.epoch != epoch_ || !indexFresh()) return read(key.node, c);
     const Slot* s = grid_.find(c);
     return (s && !s->empty()) ? readIndexed(key.pre, *s) : nullptr;
+  }
+
+  /// readMany through `memo`: cells it remembers for key's map are answered from it, the
+  /// others are read and remembered. The map must not change while the memo is used.
+  void readMany(const ReadKey& key, const CellIndex* cells, std::size_t n, const Cell** out,
+                ReadMemo<Cell>& memo) const {
+    if (key.epoch == 0 || key.epoch != epoch_ || !indexFresh()) return readMany(key, cells, n, out);
+    memo.select(key.pre);
+    CellIndex miss[kBatch];
+    std::size_t at[kBatch];
+    const Cell* got[kBatch];
+    for (std::size_t j0 = 0; j0 < n; j0 += kBatch) {
+      const std::size_t nj = std::min(kBatch, n - j0);
+      std::size_t m = 0;
+      for (std::size_t i = 0; i < nj; ++i) {
+        const std::size_t j = j0 + i;
+        if (memo.fresh() || !memo.find(cells[j], out[j])) {
+          miss[m] = cells[j];
+          at[m++] = j;
+        }
+      }
+      if (m == 0) continue;
+      readMany(key, miss, m, got);
+      for (std::size_t i = 0; i < m; ++i) {
+        out[at[i]] = got[i];
+        memo.store(miss[i], got[i]);
+      }
+    }
   }
 
   /// out[i] = read(key, cells[i]) for i < n. The binary searches of a batch of cells advance
@@ -116,20 +211,31 @@ class DPMap final : private PruneListener {
       m = 0;
       longest = 0;
     };
-    for (std::size_t j = 0; j < n; ++j) {
-      const Slot* s = grid_.find(cells[j]);
-      if (!s || s->empty()) {
-        out[j] = nullptr;
-      } else if (s->sorted == 0) {
-        const Entry* en = nearestEntry(key.pre, *s, 0);
-        out[j] = en ? &en->value : nullptr;
-      } else {
-        slot[m] = s;
-        base[m] = s->entries.data();
-        len[m] = s->sorted;
-        where[m] = j;
-        longest = std::max(longest, s->sorted);
-        if (++m == kBatch) finish();
+    // The slots of kBatch cells are fetched together first: deciding what each cell needs
+    // waits on its slot, and the loads overlap only when they are issued ahead.
+    const Slot* found[kBatch];
+    for (std::size_t j0 = 0; j0 < n; j0 += kBatch) {
+      const std::size_t nj = std::min(kBatch, n - j0);
+      for (std::size_t i = 0; i < nj; ++i) {
+        found[i] = grid_.find(cells[j0 + i]);
+        if (found[i]) __builtin_prefetch(found[i]);
+      }
+      for (std::size_t i = 0; i < nj; ++i) {
+        const Slot* s = found[i];
+        const std::size_t j = j0 + i;
+        if (!s || s->empty()) {
+          out[j] = nullptr;
+        } else if (s->sorted == 0) {
+          const Entry* en = nearestEntry(key.pre, *s, 0);
+          out[j] = en ? &en->value : nullptr;
+        } else {
+          slot[m] = s;
+          base[m] = s->entries.data();
+          len[m] = s->sorted;
+          where[m] = j;
+          longest = std::max(longest, s->sorted);
+          if (++m == kBatch) finish();
+        }
       }
     }
     finish();
@@ -942,14 +1048,22 @@ template <class Cell>
 class NodeMapView final : public MapView<Cell> {
  public:
   NodeMapView(const DPMap<Cell>& map, NodeId node) : map_(map), key_(map.readKey(node)) {}
+  /// Reads under `key`, through `memo` if given (see DPMap::readMany).
+  NodeMapView(const DPMap<Cell>& map, const typename DPMap<Cell>::ReadKey& key,
+              ReadMemo<Cell>* memo)
+      : map_(map), key_(key), memo_(memo) {}
   const Cell* read(CellIndex c) const override { return map_.read(key_, c); }
   void readMany(const CellIndex* cells, std::size_t n, const Cell** out) const override {
-    map_.readMany(key_, cells, n, out);
+    if (memo_)
+      map_.readMany(key_, cells, n, out, *memo_);
+    else
+      map_.readMany(key_, cells, n, out);
   }
 
  private:
   const DPMap<Cell>& map_;
   typename DPMap<Cell>::ReadKey key_;
+  ReadMemo<Cell>* memo_ = nullptr;
 };
 
 /// MapUpdate of one new node, for sensor models.

@@ -178,8 +178,12 @@ class ParticleFilter {
     for (std::size_t o = 0; o < P; ++o)
       for (std::size_t k = 0; k < K; ++k) order_[o * K + k] = by_pose[o] * K + k;
     const std::vector<std::size_t>& order = order_;
+    read_keys_.resize(P);
+    for (std::size_t i = 0; i < P; ++i) read_keys_[i] = map_.sharedReadKey(particles_[i].node);
     selectProposals(score, prescore, order);
     pool_.parallelFor(N, [&](std::size_t b, std::size_t e) {
+      ReadMemo<Cell>& memo = threadMemo();
+      memo.restart();
       for (std::size_t o = b; o < e; ++o) {
         const std::size_t j = order[o];
         const Particle& parent = particles_[j / K];
@@ -188,7 +192,7 @@ class ParticleFilter {
           continue;
         }
         const double ll =
-            score(parent.pose, proposals_[j], tags_[j], NodeMapView<Cell>(map_, parent.node));
+            score(parent.pose, proposals_[j], tags_[j], viewFor(order, o, b, e, memo));
         if (std::isnan(ll)) throw InvalidArgument("sensor model returned a NaN log-likelihood");
         log_w_[j] = parent.log_weight + opt_.likelihood_power * ll;
       }
@@ -311,6 +315,23 @@ class ParticleFilter {
     return std::chrono::duration<double>(b - a).count();
   }
 
+  /// The map view for the proposal at scoring position o of the chunk [b, e): through the
+  /// thread's memo when the proposal before or after it reads the same map (the copies of one
+  /// node, the K proposals of one particle), directly otherwise (a memo nobody reuses only
+  /// costs its stores).
+  NodeMapView<Cell> viewFor(const std::vector<std::size_t>& order, std::size_t o, std::size_t b,
+                            std::size_t e, ReadMemo<Cell>& memo) const {
+    const std::size_t K = opt_.proposals_per_particle;
+    const auto& key = read_keys_[order[o] / K];
+    const auto same = [&](std::size_t q) { return read_keys_[order[q] / K].pre == key.pre; };
+    const bool shared = key.epoch != 0 && ((o > b && same(o - 1)) || (o + 1 < e && same(o + 1)));
+    return NodeMapView<Cell>(map_, key, shared ? &memo : nullptr);
+  }
+  static ReadMemo<Cell>& threadMemo() {
+    static thread_local ReadMemo<Cell> memo;
+    return memo;
+  }
+
   /// Marks in selected_ the proposals that get the full score: all of them, or with
   /// prescore_keep the best by the quick score (ties: the earlier one).
   template <class Score, class Prescore>
@@ -321,10 +342,12 @@ class ParticleFilter {
     if (keep == 0 || keep >= K) return;
     quick_.resize(N);
     pool_.parallelFor(N, [&](std::size_t b, std::size_t e) {
+      ReadMemo<Cell>& memo = threadMemo();
+      memo.restart();
       for (std::size_t o = b; o < e; ++o) {
         const std::size_t j = order[o];
         const Particle& parent = particles_[j / K];
-        const NodeMapView<Cell> view(map_, parent.node);
+        const NodeMapView<Cell> view = viewFor(order, o, b, e, memo);
         double q;
         if constexpr (std::is_same_v<std::decay_t<Prescore>, NoPrescore>)
           q = score(parent.pose, proposals_[j], tags_[j], view);
@@ -388,7 +411,8 @@ class ParticleFilter {
   std::vector<Particle> particles_, next_;
   std::vector<Pose2> proposals_, from_;
   PoseOrder pose_order_;
-  std::vector<std::size_t> order_;  // the proposals in scoring order
+  std::vector<std::size_t> order_;                        // the proposals in scoring order
+  std::vector<typename DPMap<Cell>::ReadKey> read_keys_;  // by particle: sharedReadKey
   std::vector<uint64_t> tags_;
   std::vector<double> log_w_, cand_log_w_, w_, quick_;
   std::vector<uint8_t> selected_;

@@ -34,13 +34,13 @@ void traceRay(const dpmap::GridGeometry& grid, double x0, double y0, double dx, 
     const double next = std::min({t_max_x, t_max_y, length_m});
     if (!f(c, t, next)) return;
     t = next;
-    if (t_max_x < t_max_y) {
-      c.x += step_x;
-      t_max_x += t_delta_x;
-    } else {
-      c.y += step_y;
-      t_max_y += t_delta_y;
-    }
+    // Selects, not a branch: on an oblique ray the two kinds of step alternate irregularly,
+    // and a mispredicted branch per cell cost loop5's weighting more than the reads.
+    const bool in_x = t_max_x < t_max_y;
+    c.x += in_x ? step_x : 0;
+    c.y += in_x ? 0 : step_y;
+    t_max_x += in_x ? t_delta_x : 0.0;
+    t_max_y += in_x ? 0.0 : t_delta_y;
   }
 }
 

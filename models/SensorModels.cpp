@@ -137,23 +137,32 @@ double PenetrationModel::beamLikelihood(double wx, double wy, double wc, double 
   const double start_gauss = range - o_.trace_margin_sigmas * o_.sigma_m;
   // The cells the ray crosses first (the trace does not depend on the map), then their values
   // a batch at a time (MapView::readMany), until the beam cannot get any further.
+  // A ray crosses at most one cell per resolution along each axis, plus the first: the
+  // buffers are sized once for that and written by index (no capacity check per cell).
   thread_local std::vector<dpmap::CellIndex> cells;
   thread_local std::vector<double> exits;  // the ray leaves cells[i] at exits[i] metres
-  cells.clear();
-  exits.clear();
+  const std::size_t most = 2 * static_cast<std::size_t>(length / o_.resolution_m) + 4;
+  if (cells.size() < most) {
+    cells.resize(most);
+    exits.resize(most);
+  }
+  std::size_t count = 0;
   traceRay(grid_, wx, wy, wc, ws, length, [&](dpmap::CellIndex c, double, double t1) {
-    cells.push_back(c);
-    exits.push_back(t1);
-    return true;
+    cells[count] = c;
+    exits[count++] = t1;
+    return count < most;
   });
   constexpr std::size_t kBatch = 16;
   const dpmap::PenetrationCell* values[kBatch];
   double p_reach = 1.0, p = 0.0;
-  for (std::size_t at = 0; at < cells.size() && p_reach > 1e-12; at += kBatch) {
-    const std::size_t n = std::min(kBatch, cells.size() - at);
+  for (std::size_t at = 0; at < count && p_reach > 1e-12; at += kBatch) {
+    const std::size_t n = std::min(kBatch, count - at);
     map.readMany(&cells[at], n, values);
     for (std::size_t i = 0; i < n && p_reach > 1e-12; ++i) {
       const dpmap::PenetrationCell* cell = values[i];
+      // A cell no beam ever stopped in is transparent: p_stop = 1 - exp(0) = 0 leaves p and
+      // p_reach exactly as they are, so the exponentials are skipped.
+      if (cell && cell->d_m > 0 && cell->h == 0) continue;
       const double t0 = at + i == 0 ? 0.0 : exits[at + i - 1], t1 = exits[at + i];
       const double opacity = (cell && cell->d_m > 0) ? cell->h / cell->d_m : o_.unknown_stop_per_m;
       const double p_stop = 1.0 - std::exp(-(t1 - t0) * opacity);

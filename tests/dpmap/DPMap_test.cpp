@@ -61,6 +61,7 @@ void runOracle(const Scenario& s) {
                      static_cast<int32_t>(rng() % s.region) - s.region / 2};
   };
   std::map<CellIndex, bool> seen;
+  ReadMemo<Cell> memo;
 
   for (int g = 1; g <= s.generations; ++g) {
     // Random resampling: identity, uniform draws, or collapse onto a few ancestors.
@@ -115,6 +116,7 @@ void runOracle(const Scenario& s) {
     // Stale index (before prepareReads) falls back to the walk; then the indexed path.
     for (int pass = 0; pass < 2; ++pass) {
       if (pass == 1) m.prepareReads();
+      memo.restart();  // the map changed
       for (std::size_t i = 0; i < s.particles; ++i) {
         for (const CellIndex c : touched) {
           const Cell* got = m.read(leaves[i], c);
@@ -150,6 +152,21 @@ void runOracle(const Scenario& s) {
         for (std::size_t k = 0; k < cells.size(); ++k)
           ASSERT_EQ(many[k], m.read(leaves[i], cells[k]))
               << "gen " << g << " particle " << i << " cell " << cells[k].x << "," << cells[k].y;
+        // Through the memo all particles share (the filter's weighting), under the key of the
+        // nearest node with entries (a leaf that wrote nothing reads its parent's): twice, the
+        // second time mostly from the memo. Far cells alias in its 128 x 128 window.
+        const NodeMapView<Cell> memo_view(m, m.sharedReadKey(leaves[i]), &memo);
+        for (int again = 0; again < 2; ++again) {
+          std::vector<const Cell*> via(cells.size(), nullptr);
+          for (std::size_t at = 0; at < cells.size();) {
+            const std::size_t n = std::min<std::size_t>(cells.size() - at, 1 + rng() % 40);
+            memo_view.readMany(cells.data() + at, n, via.data() + at);
+            at += n;
+          }
+          for (std::size_t k = 0; k < cells.size(); ++k)
+            ASSERT_EQ(via[k], many[k]) << "gen " << g << " particle " << i << " cell " << cells[k].x
+                                       << "," << cells[k].y << ", memo " << again;
+        }
       }
     }
   }

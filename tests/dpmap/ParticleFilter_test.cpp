@@ -406,6 +406,75 @@ TEST(ParticleFilter, PrescoringFullyScoresOnlyTheBestProposals) {
 
 // Proposals are scored in the Z-order of the poses they were drawn from (PoseOrder), not in
 // index order; each must still get its own score, with and without pre-scoring.
+// Every score and quick score reads the map of the particle its proposal was drawn from, also
+// when the reads go through the thread's memo (copies of one node and the K proposals of one
+// particle, scored one after the other) and across the threads' chunks. Each node writes its
+// own random values into a row of cells, so different maps read differently; the expected
+// reads come from DPMap::read on the particle's node before the step.
+TEST(ParticleFilter, EveryScoreReadsItsOwnParticlesMap) {
+  constexpr int kCells = 24;
+  const auto readRow = [](const MapView<PenetrationCell>& view) {
+    CellIndex cells[kCells];
+    const PenetrationCell* got[kCells];
+    for (int k = 0; k < kCells; ++k) cells[k] = {k, k % 3};
+    view.readMany(cells, kCells, got);
+    std::vector<float> row;
+    for (int k = 0; k < kCells; ++k) row.push_back(got[k] ? got[k]->d_m : -1.0f);
+    return row;
+  };
+  for (const std::size_t K : {std::size_t{1}, std::size_t{3}})
+    for (const std::size_t threads : {std::size_t{1}, std::size_t{3}}) {
+      FilterOptions opt;
+      opt.particles = 30;
+      opt.proposals_per_particle = K;
+      opt.prescore_keep = K > 1 ? 2 : 0;
+      opt.resample_ess_fraction = 1;
+      opt.resampling = ResamplingScheme::kMultinomial;
+      opt.threads = threads;
+      ParticleFilter<PenetrationCell> pf(opt, {0, 0, 0});
+      Rng rng(3);
+      std::mutex mu;
+      std::size_t reads = 0, wrong = 0;
+      std::vector<std::pair<Pose2, std::vector<float>>> expected;  // by the particle's pose
+      const auto check = [&](const Pose2& from, const MapView<PenetrationCell>& view) {
+        const std::vector<float> row = readRow(view);
+        std::lock_guard<std::mutex> lock(mu);
+        ++reads;
+        for (const auto& [pose, want] : expected)
+          if (pose.x_m == from.x_m && pose.y_m == from.y_m && pose.theta_rad == from.theta_rad) {
+            wrong += row != want;
+            return 0.5 * static_cast<double>(row[0]);
+          }
+        ++wrong;  // a parent pose that is no particle's
+        return 0.0;
+      };
+      for (int t = 0; t < 12; ++t) {
+        expected.clear();
+        for (const Particle& p : pf.particles())
+          expected.emplace_back(p.pose, readRow(NodeMapView<PenetrationCell>(pf.map(), p.node)));
+        pf.generation(
+            [](const Pose2& p, Rng& r, uint64_t& tag) {
+              tag = r();
+              return Pose2{p.x_m + r.uniform(), p.y_m + r.uniform(), r.uniform() - 0.5};
+            },
+            [&](const Pose2& from, const Pose2&, uint64_t, const MapView<PenetrationCell>& v) {
+              return check(from, v);
+            },
+            [&](const Pose2&, const Pose2&, uint64_t tag, MapUpdate<PenetrationCell>& update) {
+              Rng r(tag);
+              for (int k = 0; k < kCells; ++k)
+                if (r() % 3 == 0) update.cell({k, k % 3}).d_m += static_cast<float>(r.uniform());
+            },
+            t % 2 == 0, rng,
+            [&](const Pose2& from, const Pose2&, uint64_t, const MapView<PenetrationCell>& v) {
+              return check(from, v);
+            });
+      }
+      EXPECT_EQ(wrong, 0u) << "K " << K << ", threads " << threads;
+      EXPECT_GE(reads, 12 * opt.particles) << "K " << K << ", threads " << threads;
+    }
+}
+
 TEST(ParticleFilter, EveryProposalGetsItsOwnScoreInAnyScoringOrder) {
   for (const std::size_t keep : {0u, 2u}) {
     FilterOptions opt;
