@@ -33,7 +33,7 @@ namespace dpmap {
 /// Answers of one map's reads, remembered for the next reader of the same map: in the filter,
 /// the particles resampled from one proposal (empty leaves of one node) and the K proposals of
 /// one particle read the same map at nearly the same cells, one after the other. Direct-mapped
-/// by cell position (a 128 x 128 window holds no two cells in one item). Valid only while the
+/// by cell position (a 256 x 256 window holds no two cells in one item). Valid only while the
 /// map does not change: the filter uses one per thread within one weighting phase.
 template <class Cell>
 class ReadMemo {
@@ -66,7 +66,8 @@ class ReadMemo {
   }
 
  private:
-  static constexpr int kSideBits = 7;
+  static constexpr int kSideBits =
+      8;  // measured on loop5, 1,000 particles: 6 +24 %, 7 +14 %, 9 the same
   static constexpr uint32_t kNone = UINT32_MAX;
   struct Item {
     int32_t x = 0, y = 0;

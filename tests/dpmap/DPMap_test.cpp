@@ -154,7 +154,7 @@ void runOracle(const Scenario& s) {
               << "gen " << g << " particle " << i << " cell " << cells[k].x << "," << cells[k].y;
         // Through the memo all particles share (the filter's weighting), under the key of the
         // nearest node with entries (a leaf that wrote nothing reads its parent's): twice, the
-        // second time mostly from the memo. Far cells alias in its 128 x 128 window.
+        // second time mostly from the memo. Far cells alias in its 256 x 256 window.
         const NodeMapView<Cell> memo_view(m, m.sharedReadKey(leaves[i]), &memo);
         for (int again = 0; again < 2; ++again) {
           std::vector<const Cell*> via(cells.size(), nullptr);
