@@ -53,15 +53,16 @@ class ReadMemo {
   }
   /// True if nothing was remembered since the last select/restart (no lookup can succeed).
   bool fresh() const { return fresh_; }
-  /// The remembered answer for c, if any.
-  bool find(CellIndex c, const Cell*& value) const {
+  /// The remembered answer for c, if any: its value (Cell{} if unknown) and whether known.
+  bool find(CellIndex c, Cell& value, bool& known) const {
     const Item& it = items_[slot(c)];
     if (it.stamp != stamp_ || it.x != c.x || it.y != c.y) return false;
     value = it.value;
+    known = it.known;
     return true;
   }
-  void store(CellIndex c, const Cell* value) {
-    items_[slot(c)] = {c.x, c.y, stamp_, value};
+  void store(CellIndex c, const Cell& value, bool known) {
+    items_[slot(c)] = {c.x, c.y, stamp_, known, value};
     fresh_ = false;
   }
 
@@ -69,10 +70,13 @@ class ReadMemo {
   static constexpr int kSideBits =
       8;  // measured on loop5, 1,000 particles: 6 +24 %, 7 +14 %, 9 the same
   static constexpr uint32_t kNone = UINT32_MAX;
+  // The value itself, not a pointer to the map's entry: an answer from the memo then costs
+  // one load, where the entry it points to has mostly left the cache since it was read.
   struct Item {
     int32_t x = 0, y = 0;
     uint32_t stamp = 0;  // valid while equal to stamp_
-    const Cell* value = nullptr;
+    bool known = false;
+    Cell value{};
   };
   static std::size_t slot(CellIndex c) {
     constexpr uint32_t mask = (1u << kSideBits) - 1;
@@ -150,12 +154,13 @@ class DPMap final : private PruneListener {
     return (s && !s->empty()) ? readIndexed(key.pre, *s) : nullptr;
   }
 
-  /// readMany through `memo`: cells it remembers for key's map are answered from it, the
-  /// others are read and remembered. The map must not change while the memo is used.
-  void readMany(const ReadKey& key, const CellIndex* cells, std::size_t n, const Cell** out,
-                ReadMemo<Cell>& memo) const {
-    if (key.epoch == 0 || key.epoch != epoch_ || !indexFresh()) return readMany(key, cells, n, out);
-    memo.select(key.pre);
+  /// MapView::readValues under `key`, through `memo`: cells it remembers for key's map are
+  /// answered from it, the others are read and remembered. The map must not change while the
+  /// memo is used.
+  void readValues(const ReadKey& key, const CellIndex* cells, std::size_t n, Cell* values,
+                  bool* known, ReadMemo<Cell>& memo) const {
+    const bool indexed = key.epoch != 0 && key.epoch == epoch_ && indexFresh();
+    if (indexed) memo.select(key.pre);
     CellIndex miss[kBatch];
     std::size_t at[kBatch];
     const Cell* got[kBatch];
@@ -164,7 +169,7 @@ class DPMap final : private PruneListener {
       std::size_t m = 0;
       for (std::size_t i = 0; i < nj; ++i) {
         const std::size_t j = j0 + i;
-        if (memo.fresh() || !memo.find(cells[j], out[j])) {
+        if (!indexed || memo.fresh() || !memo.find(cells[j], values[j], known[j])) {
           miss[m] = cells[j];
           at[m++] = j;
         }
@@ -172,8 +177,10 @@ class DPMap final : private PruneListener {
       if (m == 0) continue;
       readMany(key, miss, m, got);
       for (std::size_t i = 0; i < m; ++i) {
-        out[at[i]] = got[i];
-        memo.store(miss[i], got[i]);
+        const std::size_t j = at[i];
+        known[j] = got[i] != nullptr;
+        values[j] = got[i] ? *got[i] : Cell{};
+        if (indexed) memo.store(miss[i], values[j], known[j]);
       }
     }
   }
@@ -1049,16 +1056,19 @@ template <class Cell>
 class NodeMapView final : public MapView<Cell> {
  public:
   NodeMapView(const DPMap<Cell>& map, NodeId node) : map_(map), key_(map.readKey(node)) {}
-  /// Reads under `key`, through `memo` if given (see DPMap::readMany).
+  /// Reads under `key`; readValues through `memo` if given (see DPMap::readValues).
   NodeMapView(const DPMap<Cell>& map, const typename DPMap<Cell>::ReadKey& key,
               ReadMemo<Cell>* memo)
       : map_(map), key_(key), memo_(memo) {}
   const Cell* read(CellIndex c) const override { return map_.read(key_, c); }
   void readMany(const CellIndex* cells, std::size_t n, const Cell** out) const override {
+    map_.readMany(key_, cells, n, out);
+  }
+  void readValues(const CellIndex* cells, std::size_t n, Cell* values, bool* known) const override {
     if (memo_)
-      map_.readMany(key_, cells, n, out, *memo_);
+      map_.readValues(key_, cells, n, values, known, *memo_);
     else
-      map_.readMany(key_, cells, n, out);
+      MapView<Cell>::readValues(cells, n, values, known);
   }
 
  private:

@@ -33,6 +33,22 @@ class MapView {
   virtual void readMany(const CellIndex* cells, std::size_t n, const Cell** out) const {
     for (std::size_t i = 0; i < n; ++i) out[i] = read(cells[i]);
   }
+  /// The values themselves: values[i] = *read(cells[i]) and known[i] = true, or Cell{} and
+  /// false where cells[i] is unknown, for every i < n. Copies stay valid when the map changes,
+  /// and a view may answer them from a cache of its own (the filter's read memo, which keeps
+  /// values so that a remembered answer costs no load from the map). Batched like readMany.
+  virtual void readValues(const CellIndex* cells, std::size_t n, Cell* values, bool* known) const {
+    constexpr std::size_t kChunk = 16;
+    const Cell* got[kChunk];
+    for (std::size_t at = 0; at < n; at += kChunk) {
+      const std::size_t m = n - at < kChunk ? n - at : kChunk;
+      readMany(cells + at, m, got);
+      for (std::size_t i = 0; i < m; ++i) {
+        known[at + i] = got[i] != nullptr;
+        values[at + i] = got[i] ? *got[i] : Cell{};
+      }
+    }
+  }
 };
 
 /// Write access to the map of a new node: `cell(c)` returns the node's own entry for c, created

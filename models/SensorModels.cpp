@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <string>
 
 namespace dpslam::models {
@@ -32,13 +33,20 @@ ThesisBinarySonarModel::ThesisBinarySonarModel(const ThesisBinaryOptions& o,
 
 double ThesisBinarySonarModel::squaredError(const dpmap::Pose2& pose,
                                             const dpmap::MapView<dpmap::BinaryCell>& map) const {
-  // The cells of every window first, then their values in one batch (MapView::readMany), then
-  // the same walk over the windows consuming them in order.
+  // The cells of every window first, then their values in one batch (MapView::readValues),
+  // then the same walk over the windows consuming them in order.
   const auto per_window = static_cast<std::size_t>(2 * o_.window_cells + 1);
   thread_local std::vector<dpmap::CellIndex> cells;
-  thread_local std::vector<const dpmap::BinaryCell*> values;
+  thread_local std::vector<dpmap::BinaryCell> values;
+  thread_local std::unique_ptr<bool[]>
+      known_flags;  // not std::vector<bool>: readValues takes bool*
+  thread_local std::size_t known_size = 0;
   cells.resize(scan_.beams.size() * per_window);
   values.resize(cells.size());
+  if (known_size < cells.size()) {
+    known_size = cells.size();
+    known_flags = std::make_unique<bool[]>(known_size);
+  }
   dpmap::CellIndex* out = cells.data();
   const double pc = std::cos(pose.theta_rad), ps = std::sin(pose.theta_rad);
   for (std::size_t i = 0; i < scan_.beams.size(); ++i) {
@@ -51,11 +59,13 @@ double ThesisBinarySonarModel::squaredError(const dpmap::Pose2& pose,
       if (r >= 0) *out++ = grid_.cellOf(sx + r * c, sy + r * sn);
     }
   }
-  map.readMany(cells.data(), static_cast<std::size_t>(out - cells.data()), values.data());
+  map.readValues(cells.data(), static_cast<std::size_t>(out - cells.data()), values.data(),
+                 known_flags.get());
 
   double E = 0;
   const double half_width = o_.window_cells * o_.resolution_m;
-  const dpmap::BinaryCell* const* value = values.data();
+  const dpmap::BinaryCell* value = values.data();
+  const bool* is_known = known_flags.get();
   for (const RangeBeam& b : scan_.beams) {
     if (b.no_return) continue;
     double sum = 0;
@@ -63,10 +73,10 @@ double ThesisBinarySonarModel::squaredError(const dpmap::Pose2& pose,
     for (int k = -o_.window_cells; k <= o_.window_cells; ++k) {
       const double r = b.range_m + k * o_.resolution_m;
       if (r < 0) continue;
-      const dpmap::BinaryCell* cell = *value++;
-      if (!cell) continue;
+      const dpmap::BinaryCell& cell = *value++;
+      if (!*is_known++) continue;
       ++known;
-      if (cell->occupied()) {
+      if (cell.occupied()) {
         sum += r;
         ++occupied;
       }
@@ -136,7 +146,7 @@ double PenetrationModel::beamLikelihood(double wx, double wy, double wc, double 
                                  scan_.max_range_m > 0 ? scan_.max_range_m : 1e9);
   const double start_gauss = range - o_.trace_margin_sigmas * o_.sigma_m;
   // The cells the ray crosses first (the trace does not depend on the map), then their values
-  // a batch at a time (MapView::readMany), until the beam cannot get any further.
+  // a batch at a time (MapView::readValues), until the beam cannot get any further.
   // A ray crosses at most one cell per resolution along each axis, plus the first: the
   // buffers are sized once for that and written by index (no capacity check per cell).
   thread_local std::vector<dpmap::CellIndex> cells;
@@ -153,18 +163,20 @@ double PenetrationModel::beamLikelihood(double wx, double wy, double wc, double 
     return count < most;
   });
   constexpr std::size_t kBatch = 16;
-  const dpmap::PenetrationCell* values[kBatch];
+  dpmap::PenetrationCell values[kBatch];
+  bool known[kBatch];
   double p_reach = 1.0, p = 0.0;
   for (std::size_t at = 0; at < count && p_reach > 1e-12; at += kBatch) {
     const std::size_t n = std::min(kBatch, count - at);
-    map.readMany(&cells[at], n, values);
+    map.readValues(&cells[at], n, values, known);
     for (std::size_t i = 0; i < n && p_reach > 1e-12; ++i) {
-      const dpmap::PenetrationCell* cell = values[i];
+      const dpmap::PenetrationCell& cell = values[i];
+      const bool seen = known[i] && cell.d_m > 0;
       // A cell no beam ever stopped in is transparent: p_stop = 1 - exp(0) = 0 leaves p and
       // p_reach exactly as they are, so the exponentials are skipped.
-      if (cell && cell->d_m > 0 && cell->h == 0) continue;
+      if (seen && cell.h == 0) continue;
       const double t0 = at + i == 0 ? 0.0 : exits[at + i - 1], t1 = exits[at + i];
-      const double opacity = (cell && cell->d_m > 0) ? cell->h / cell->d_m : o_.unknown_stop_per_m;
+      const double opacity = seen ? cell.h / cell.d_m : o_.unknown_stop_per_m;
       const double p_stop = 1.0 - std::exp(-(t1 - t0) * opacity);
       if (t1 >= start_gauss) {
         const double e = range - 0.5 * (t0 + t1);

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <memory>
 #include <vector>
 
 namespace dpmap {
@@ -156,16 +157,26 @@ void runOracle(const Scenario& s) {
         // nearest node with entries (a leaf that wrote nothing reads its parent's): twice, the
         // second time mostly from the memo. Far cells alias in its 256 x 256 window.
         const NodeMapView<Cell> memo_view(m, m.sharedReadKey(leaves[i]), &memo);
+        // readValues answers copies; readMany through such a view bypasses the memo.
         for (int again = 0; again < 2; ++again) {
-          std::vector<const Cell*> via(cells.size(), nullptr);
+          std::vector<Cell> values(cells.size());
+          const std::unique_ptr<bool[]> known(new bool[cells.size()]);
           for (std::size_t at = 0; at < cells.size();) {
             const std::size_t n = std::min<std::size_t>(cells.size() - at, 1 + rng() % 40);
-            memo_view.readMany(cells.data() + at, n, via.data() + at);
+            memo_view.readValues(cells.data() + at, n, values.data() + at, known.get() + at);
             at += n;
           }
-          for (std::size_t k = 0; k < cells.size(); ++k)
-            ASSERT_EQ(via[k], many[k]) << "gen " << g << " particle " << i << " cell " << cells[k].x
-                                       << "," << cells[k].y << ", memo " << again;
+          for (std::size_t k = 0; k < cells.size(); ++k) {
+            ASSERT_EQ(known[k], many[k] != nullptr)
+                << "gen " << g << " particle " << i << " cell " << cells[k].x << "," << cells[k].y
+                << ", memo " << again;
+            ASSERT_TRUE(values[k] == (many[k] ? *many[k] : Cell{}))
+                << "gen " << g << " particle " << i << " cell " << cells[k].x << "," << cells[k].y
+                << ", memo " << again;
+          }
+          std::vector<const Cell*> direct(cells.size(), nullptr);
+          memo_view.readMany(cells.data(), cells.size(), direct.data());
+          ASSERT_EQ(direct, many) << "gen " << g << " particle " << i;
         }
       }
     }

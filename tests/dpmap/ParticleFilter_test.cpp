@@ -414,11 +414,16 @@ TEST(ParticleFilter, PrescoringFullyScoresOnlyTheBestProposals) {
 TEST(ParticleFilter, EveryScoreReadsItsOwnParticlesMap) {
   constexpr int kCells = 24;
   const auto readRow = [](const MapView<PenetrationCell>& view) {
+    // Both ways the sensor models read: values (through the thread's memo) and pointers.
     CellIndex cells[kCells];
+    PenetrationCell values[kCells];
+    bool known[kCells];
     const PenetrationCell* got[kCells];
     for (int k = 0; k < kCells; ++k) cells[k] = {k, k % 3};
+    view.readValues(cells, kCells, values, known);
     view.readMany(cells, kCells, got);
     std::vector<float> row;
+    for (int k = 0; k < kCells; ++k) row.push_back(known[k] ? values[k].d_m : -1.0f);
     for (int k = 0; k < kCells; ++k) row.push_back(got[k] ? got[k]->d_m : -1.0f);
     return row;
   };
