@@ -161,7 +161,8 @@ class DPMap final : private PruneListener {
                   bool* known, ReadMemo<Cell>& memo) const {
     const bool indexed = key.epoch != 0 && key.epoch == epoch_ && indexFresh();
     if (indexed) memo.select(key.pre);
-    CellIndex miss[kBatch];
+    Scratch<CellIndex, kBatch> miss_cells;  // not zeroed on every call (measured: 3 % of loop5)
+    CellIndex* miss = miss_cells.v;
     std::size_t at[kBatch];
     const Cell* got[kBatch];
     for (std::size_t j0 = 0; j0 < n; j0 += kBatch) {

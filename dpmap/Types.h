@@ -3,6 +3,7 @@
 /// The core has no I/O and no dependency beyond the standard library.
 
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <random>
@@ -108,6 +109,15 @@ struct CellIndex {
   friend bool operator==(CellIndex a, CellIndex b) { return a.x == b.x && a.y == b.y; }
   friend bool operator!=(CellIndex a, CellIndex b) { return !(a == b); }
   friend bool operator<(CellIndex a, CellIndex b) { return a.x != b.x ? a.x < b.x : a.y < b.y; }
+};
+
+/// N values of T left uninitialised (T's default member initialisers are not run): scratch
+/// buffers on hot paths that are always written before they are read. T must be trivially
+/// destructible.
+template <class T, std::size_t N>
+union Scratch {
+  Scratch() {}
+  T v[N];
 };
 
 /// Identifier of an ancestry-tree node. Ids are slots in the tree's node pool and are reused

@@ -163,7 +163,8 @@ double PenetrationModel::beamLikelihood(double wx, double wy, double wc, double 
     return count < most;
   });
   constexpr std::size_t kBatch = 16;
-  dpmap::PenetrationCell values[kBatch];
+  dpmap::Scratch<dpmap::PenetrationCell, kBatch> value_buffer;  // written by readValues
+  dpmap::PenetrationCell* values = value_buffer.v;
   bool known[kBatch];
   double p_reach = 1.0, p = 0.0;
   for (std::size_t at = 0; at < count && p_reach > 1e-12; at += kBatch) {
