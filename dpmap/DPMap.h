@@ -149,7 +149,7 @@ class DPMap final : private PruneListener {
   }
   /// read(key.node, c).
   const Cell* read(const ReadKey& key, CellIndex c) const {
-    if (key.epoch == 0 || key.epoch != epoch_ || !indexFresh()) return read(key.node, c);
+    if (!current(key)) return read(key.node, c);
     const Slot* s = grid_.find(c);
     return (s && !s->empty()) ? readIndexed(key.pre, *s) : nullptr;
   }
@@ -159,8 +159,8 @@ class DPMap final : private PruneListener {
   /// memo is used.
   void readValues(const ReadKey& key, const CellIndex* cells, std::size_t n, Cell* values,
                   bool* known, ReadMemo<Cell>& memo) const {
-    const bool indexed = key.epoch != 0 && key.epoch == epoch_ && indexFresh();
-    if (indexed) memo.select(key.pre);
+    if (!current(key)) return readValues(key, cells, n, values, known);
+    memo.select(key.pre);
     Scratch<CellIndex, kBatch> miss_cells;  // not zeroed on every call (measured: 3 % of loop5)
     CellIndex* miss = miss_cells.v;
     std::size_t at[kBatch];
@@ -170,86 +170,40 @@ class DPMap final : private PruneListener {
       std::size_t m = 0;
       for (std::size_t i = 0; i < nj; ++i) {
         const std::size_t j = j0 + i;
-        if (!indexed || memo.fresh() || !memo.find(cells[j], values[j], known[j])) {
+        if (memo.fresh() || !memo.find(cells[j], values[j], known[j])) {
           miss[m] = cells[j];
           at[m++] = j;
         }
       }
       if (m == 0) continue;
+      // Answers first, stores after: stores into the memo between the searches' probes made
+      // loop5's weighting 4 % slower.
       readMany(key, miss, m, got);
       for (std::size_t i = 0; i < m; ++i) {
         const std::size_t j = at[i];
         known[j] = got[i] != nullptr;
         values[j] = got[i] ? *got[i] : Cell{};
-        if (indexed) memo.store(miss[i], values[j], known[j]);
+        memo.store(miss[i], values[j], known[j]);
       }
     }
+  }
+  /// MapView::readValues under `key`: readMany's searches, copying each value as it is found.
+  void readValues(const ReadKey& key, const CellIndex* cells, std::size_t n, Cell* values,
+                  bool* known) const {
+    searchMany(key, cells, n, [&](std::size_t j, const Cell* v) {
+      known[j] = v != nullptr;
+      values[j] = v ? *v : Cell{};
+    });
   }
 
   /// out[i] = read(key, cells[i]) for i < n. The binary searches of a batch of cells advance
   /// together, one probe of each per round, so their cache misses overlap instead of queueing
   /// one behind the other.
   void readMany(const ReadKey& key, const CellIndex* cells, std::size_t n, const Cell** out) const {
-    if (key.epoch == 0 || key.epoch != epoch_ || !indexFresh()) {
-      for (std::size_t i = 0; i < n; ++i) out[i] = read(key.node, cells[i]);
-      return;
-    }
-    // Cells with sorted entries join a batch of searches; the others are answered at once
-    // (unknown, or only an unsorted tail to look through). The search loop is written here
-    // rather than through atOrBeforeMany: with one key for the whole batch it is leaner, and
-    // through the helper loop5's weighting measured 8 % slower.
-    const Slot* slot[kBatch];
-    const Entry* base[kBatch];
-    uint32_t len[kBatch];
-    std::size_t where[kBatch];
-    std::size_t m = 0;
-    uint32_t longest = 0;
-    const auto finish = [&] {
-      for (; longest > 1; longest -= longest / 2)
-        for (std::size_t i = 0; i < m; ++i) {
-          const uint32_t half = len[i] / 2;
-          base[i] += half * static_cast<uint32_t>(pre_[base[i][half].node] <= key.pre);
-          len[i] -= half;
-        }
-      for (std::size_t i = 0; i < m; ++i) {
-        const uint32_t lo = static_cast<uint32_t>(base[i] - slot[i]->entries.data()) +
-                            (pre_[base[i]->node] <= key.pre ? 1u : 0u);
-        const Entry* en = nearestEntry(key.pre, *slot[i], lo);
-        out[where[i]] = en ? &en->value : nullptr;
-      }
-      m = 0;
-      longest = 0;
-    };
-    // The slots of kBatch cells are fetched together first: deciding what each cell needs
-    // waits on its slot, and the loads overlap only when they are issued ahead.
-    const Slot* found[kBatch];
-    for (std::size_t j0 = 0; j0 < n; j0 += kBatch) {
-      const std::size_t nj = std::min(kBatch, n - j0);
-      for (std::size_t i = 0; i < nj; ++i) {
-        found[i] = grid_.find(cells[j0 + i]);
-        if (found[i]) __builtin_prefetch(found[i]);
-      }
-      for (std::size_t i = 0; i < nj; ++i) {
-        const Slot* s = found[i];
-        const std::size_t j = j0 + i;
-        if (!s || s->empty()) {
-          out[j] = nullptr;
-        } else if (s->sorted == 0) {
-          const Entry* en = nearestEntry(key.pre, *s, 0);
-          out[j] = en ? &en->value : nullptr;
-        } else {
-          slot[m] = s;
-          base[m] = s->entries.data();
-          len[m] = s->sorted;
-          where[m] = j;
-          longest = std::max(longest, s->sorted);
-          if (++m == kBatch) finish();
-        }
-      }
-    }
-    finish();
+    searchMany(key, cells, n, [&](std::size_t j, const Cell* v) { out[j] = v; });
   }
 
+  /// The same answer by walking the ancestry (O(depth * entries)); the reference for tests.
   /// The same answer by walking the ancestry (O(depth * entries)); the reference for tests.
   const Cell* readByWalk(NodeId node, CellIndex c) const {
     const Slot* s = grid_.find(c);
@@ -585,6 +539,77 @@ class DPMap final : private PruneListener {
   /// are at or before key[i]. The searches advance together, one probe of each per round, so
   /// their cache misses overlap instead of queueing one behind the other.
   static constexpr std::size_t kBatch = 16;  // measured: 8 to 32 within 10 %
+
+  /// True if `key` was taken from the current ancestry index (reads can use its pre-order).
+  bool current(const ReadKey& key) const {
+    return key.epoch != 0 && key.epoch == epoch_ && indexFresh();
+  }
+
+  /// emit(i, read(key, cells[i])) for every i < n, in no particular order (the reads behind
+  /// readMany and readValues). The binary searches of a batch of cells advance together, one
+  /// probe of each per round, so their cache misses overlap instead of queueing one behind the
+  /// other; each answer is emitted while its entry is in cache.
+  template <class Emit>
+  void searchMany(const ReadKey& key, const CellIndex* cells, std::size_t n, Emit&& emit) const {
+    if (!current(key)) {
+      for (std::size_t i = 0; i < n; ++i) emit(i, read(key.node, cells[i]));
+      return;
+    }
+    // Cells with sorted entries join a batch of searches; the others are answered at once
+    // (unknown, or only an unsorted tail to look through). The search loop is written here
+    // rather than through atOrBeforeMany: with one key for the whole batch it is leaner, and
+    // through the helper loop5's weighting measured 8 % slower.
+    const Slot* slot[kBatch];
+    const Entry* base[kBatch];
+    uint32_t len[kBatch];
+    std::size_t where[kBatch];
+    std::size_t m = 0;
+    uint32_t longest = 0;
+    const auto finish = [&] {
+      for (; longest > 1; longest -= longest / 2)
+        for (std::size_t i = 0; i < m; ++i) {
+          const uint32_t half = len[i] / 2;
+          base[i] += half * static_cast<uint32_t>(pre_[base[i][half].node] <= key.pre);
+          len[i] -= half;
+        }
+      for (std::size_t i = 0; i < m; ++i) {
+        const uint32_t lo = static_cast<uint32_t>(base[i] - slot[i]->entries.data()) +
+                            (pre_[base[i]->node] <= key.pre ? 1u : 0u);
+        const Entry* en = nearestEntry(key.pre, *slot[i], lo);
+        emit(where[i], en ? &en->value : nullptr);
+      }
+      m = 0;
+      longest = 0;
+    };
+    // The slots of kBatch cells are fetched together first: deciding what each cell needs
+    // waits on its slot, and the loads overlap only when they are issued ahead.
+    const Slot* found[kBatch];
+    for (std::size_t j0 = 0; j0 < n; j0 += kBatch) {
+      const std::size_t nj = std::min(kBatch, n - j0);
+      for (std::size_t i = 0; i < nj; ++i) {
+        found[i] = grid_.find(cells[j0 + i]);
+        if (found[i]) __builtin_prefetch(found[i]);
+      }
+      for (std::size_t i = 0; i < nj; ++i) {
+        const Slot* s = found[i];
+        const std::size_t j = j0 + i;
+        if (!s || s->empty()) {
+          emit(j, nullptr);
+        } else if (s->sorted == 0) {
+          const Entry* en = nearestEntry(key.pre, *s, 0);
+          emit(j, en ? &en->value : nullptr);
+        } else {
+          slot[m] = s;
+          base[m] = s->entries.data();
+          len[m] = s->sorted;
+          where[m] = j;
+          longest = std::max(longest, s->sorted);
+          if (++m == kBatch) finish();
+        }
+      }
+    }
+    finish();
+  }
   static constexpr uint32_t kShortCell = 8;  // applyDeltas: not worth a search ahead
   void atOrBeforeMany(const Slot* const* slot, const uint32_t* key, std::size_t m,
                       uint32_t* lo) const {
@@ -1069,7 +1094,7 @@ class NodeMapView final : public MapView<Cell> {
     if (memo_)
       map_.readValues(key_, cells, n, values, known, *memo_);
     else
-      MapView<Cell>::readValues(cells, n, values, known);
+      map_.readValues(key_, cells, n, values, known);
   }
 
  private:
