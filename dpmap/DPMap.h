@@ -200,7 +200,7 @@ class DPMap final : private PruneListener {
   /// together, one probe of each per round, so their cache misses overlap instead of queueing
   /// one behind the other.
   void readMany(const ReadKey& key, const CellIndex* cells, std::size_t n, const Cell** out) const {
-    searchMany(key, cells, n, [&](std::size_t j, const Cell* v) { out[j] = v; });
+    searchMany(key, cells, n, [out](std::size_t j, const Cell* v) { out[j] = v; });
   }
 
   /// The same answer by walking the ancestry (O(depth * entries)); the reference for tests.
@@ -550,7 +550,7 @@ class DPMap final : private PruneListener {
   /// probe of each per round, so their cache misses overlap instead of queueing one behind the
   /// other; each answer is emitted while its entry is in cache.
   template <class Emit>
-  void searchMany(const ReadKey& key, const CellIndex* cells, std::size_t n, Emit&& emit) const {
+  void searchMany(const ReadKey& key, const CellIndex* cells, std::size_t n, Emit emit) const {
     if (!current(key)) {
       for (std::size_t i = 0; i < n; ++i) emit(i, read(key.node, cells[i]));
       return;

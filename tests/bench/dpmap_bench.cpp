@@ -235,6 +235,31 @@ void BM_ReadDpMapBatched(benchmark::State& state) {
               static_cast<double>(map.memoryBytes()) / static_cast<double>(f.pattern.size()));
 }
 
+// As the sensor models read since 2026-12-18 (tenth session): copies, MapView::readValues.
+void BM_ReadDpMapValues(benchmark::State& state) {
+  ReadFixture& f = ReadFixture::get();
+  const auto& map = f.pf->map();
+  std::size_t reads = 0;
+  std::vector<BinaryCell> values;
+  std::unique_ptr<bool[]> known;
+  std::size_t known_size = 0;
+  for (auto _ : state) {
+    int occupied = 0;
+    for (std::size_t i = 0; i < f.pattern.size(); ++i) {
+      const std::size_t n = f.pattern[i].size();
+      const NodeMapView<BinaryCell> view(map, f.pf->particles()[i].node);
+      values.resize(n);
+      if (known_size < n) known.reset(new bool[known_size = n]);
+      view.readValues(f.pattern[i].data(), n, values.data(), known.get());
+      for (std::size_t k = 0; k < n; ++k) occupied += known[k] && values[k].occupied();
+      reads += n;
+    }
+    benchmark::DoNotOptimize(occupied);
+  }
+  reportReads(state, reads,
+              static_cast<double>(map.memoryBytes()) / static_cast<double>(f.pattern.size()));
+}
+
 void BM_ReadPlainArray(benchmark::State& state) {
   ReadFixture& f = ReadFixture::get();
   std::size_t reads = 0;
@@ -268,6 +293,7 @@ BENCHMARK(BM_SonarStepAfter)
 
 BENCHMARK(BM_ReadDpMap)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ReadDpMapBatched)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ReadDpMapValues)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ReadPlainArray)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();
