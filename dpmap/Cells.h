@@ -24,6 +24,9 @@ struct BinaryCell {
   static void addDelta(BinaryCell& value, BinaryCell delta) {
     if (delta.occupied()) value = delta;
   }
+  /// See PenetrationCell::transparent: the thesis's sonar model reads every window cell, so
+  /// no value is skipped.
+  static bool transparent(BinaryCell) { return false; }
 };
 
 /// DP-SLAM 2.0's laser-penetration cell (Eliazar & Parr 2004): d = total length of beams traced
@@ -47,6 +50,9 @@ struct PenetrationCell {
     value.d_m += delta.d_m;
     value.h += delta.h;
   }
+  /// A value a reader may skip (MapView::readValuesOrSkip): traced through, never stopped in.
+  /// A beam crosses it with probability exp(0) = 1 and no chance of ending there.
+  static bool transparent(PenetrationCell v) { return v.h == 0 && v.d_m > 0; }
 };
 
 }  // namespace dpmap

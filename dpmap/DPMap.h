@@ -196,6 +196,44 @@ class DPMap final : private PruneListener {
     });
   }
 
+  /// MapView::readValuesOrSkip under `key`, through `memo` if given: cells the grid's summary
+  /// says are transparent in every map are skipped, cells it says are unknown to every map are
+  /// answered without a look, the others are read by readValues.
+  void readValuesOrSkip(const ReadKey& key, const CellIndex* cells, std::size_t n, Cell* values,
+                        bool* known, bool* skip, ReadMemo<Cell>* memo = nullptr) const {
+    Scratch<CellIndex, kBatch> rest_cells;
+    Scratch<Cell, kBatch> rest_values;
+    CellIndex* rest = rest_cells.v;
+    Cell* got = rest_values.v;
+    bool got_known[kBatch];
+    std::size_t at[kBatch];
+    for (std::size_t j0 = 0; j0 < n; j0 += kBatch) {
+      const std::size_t nj = std::min(kBatch, n - j0);
+      std::size_t m = 0;
+      for (std::size_t i = 0; i < nj; ++i) {
+        const std::size_t j = j0 + i;
+        const auto summary = grid_.summary(cells[j]);
+        skip[j] = summary == Grid::Summary::kTransparent;
+        if (summary == Grid::Summary::kUnknown) {
+          known[j] = false;
+          values[j] = Cell{};
+        } else if (summary == Grid::Summary::kSearch) {
+          rest[m] = cells[j];
+          at[m++] = j;
+        }
+      }
+      if (m == 0) continue;
+      if (memo)
+        readValues(key, rest, m, got, got_known, *memo);
+      else
+        readValues(key, rest, m, got, got_known);
+      for (std::size_t i = 0; i < m; ++i) {
+        values[at[i]] = got[i];
+        known[at[i]] = got_known[i];
+      }
+    }
+  }
+
   /// out[i] = read(key, cells[i]) for i < n, the searches batched (searchMany).
   void readMany(const ReadKey& key, const CellIndex* cells, std::size_t n, const Cell** out) const {
     searchMany(key, cells, n, [out](std::size_t j, const Cell* v) { out[j] = v; });
@@ -462,13 +500,16 @@ class DPMap final : private PruneListener {
   void indexWrites() {
     if (!indexFresh()) rebuildIndex();
     sortDirtyCells();
+    summarizeCells();
   }
 
   /// Rebuilds the ancestry index if the tree's structure changed. Call before parallel reads.
   void prepareReads() const {
-    if (indexFresh()) return;
-    rebuildIndex();
-    sortDirtyCells();
+    if (!indexFresh()) {
+      rebuildIndex();
+      sortDirtyCells();
+    }
+    summarizeCells();
   }
 
   /// Makes the tree minimal (see AncestryTree::prune) and keeps the cells consistent.
@@ -584,7 +625,7 @@ class DPMap final : private PruneListener {
     for (std::size_t j0 = 0; j0 < n; j0 += kBatch) {
       const std::size_t nj = std::min(kBatch, n - j0);
       for (std::size_t i = 0; i < nj; ++i) {
-        found[i] = grid_.find(cells[j0 + i]);
+        found[i] = grid_.findWithEntries(cells[j0 + i]);  // unknown cells: no slot loaded
         if (found[i]) __builtin_prefetch(found[i]);
       }
       for (std::size_t i = 0; i < nj; ++i) {
@@ -822,6 +863,30 @@ class DPMap final : private PruneListener {
   void markDirty(Slot& s, uint32_t flags) const {
     if (!(s.flags & kDirty)) dirty_.push_back(&s);
     s.flags |= kDirty | flags;
+  }
+
+  /// The grid's summary of the cells changed since it was last made (ObservationMap::summarize):
+  /// a cell is transparent in every map if all its entries are (Cell::transparent) and one of
+  /// them is the root's, which every node reads through. Only a change through grid_.at() can
+  /// make that false: a write, or a prune deleting and relabelling entries (the root's entries
+  /// are never deleted; merged into another node they are still the root's).
+  void summarizeCells() const {
+    const NodeId root = tree_.root();
+    const auto transparent = [root](const Slot& s) {
+      bool has_root = false;
+      for (const Entry& e : s.entries) {
+        if (!Cell::transparent(e.value)) return false;
+        has_root = has_root || e.node == root;
+      }
+      return has_root;
+    };
+    // Tiles split in contiguous runs over the pool's threads (a tile's bits are its own).
+    const std::size_t n = grid_.staleTiles();
+    const std::size_t lanes = (pool_ && n >= 64) ? pool_->threads() : 1;
+    forLanes(pool_, lanes, [&](std::size_t k) {
+      grid_.summarizeTiles(n * k / lanes, n * (k + 1) / lanes, transparent);
+    });
+    grid_.endSummary();
   }
 
   /// Pre-order DFS numbering of the current tree.
@@ -1092,6 +1157,10 @@ class NodeMapView final : public MapView<Cell> {
       map_.readValues(key_, cells, n, values, known, *memo_);
     else
       map_.readValues(key_, cells, n, values, known);
+  }
+  void readValuesOrSkip(const CellIndex* cells, std::size_t n, Cell* values, bool* known,
+                        bool* skip) const override {
+    map_.readValuesOrSkip(key_, cells, n, values, known, skip, memo_);
   }
 
  private:

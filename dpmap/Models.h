@@ -49,6 +49,16 @@ class MapView {
       }
     }
   }
+  /// readValues for a reader that ignores transparent values (Cell::transparent): a view may
+  /// answer skip[i] = true, leaving values[i] and known[i] unwritten, for a cell it can tell is
+  /// known and transparent without looking it up (the DP map's summary of cells that are so in
+  /// every particle's map); every other cell is answered as readValues does, skip[i] = false.
+  /// By default no cell is skipped.
+  virtual void readValuesOrSkip(const CellIndex* cells, std::size_t n, Cell* values, bool* known,
+                                bool* skip) const {
+    readValues(cells, n, values, known);
+    for (std::size_t i = 0; i < n; ++i) skip[i] = false;
+  }
 };
 
 /// Write access to the map of a new node: `cell(c)` returns the node's own entry for c, created

@@ -65,7 +65,8 @@ class ObservationMap {
     const Tile* t = tile(c.x >> kTileBits, c.y >> kTileBits);
     return t ? &t->cells[local(c)] : nullptr;
   }
-  /// The slot of a cell, allocating (and growing the grid) as needed. Slots never move.
+  /// The slot of a cell, allocating (and growing the grid) as needed. Slots never move. The
+  /// caller may change the slot: its summary is withdrawn until the next summarize().
   Slot& at(CellIndex c) {
     const int32_t tx = c.x >> kTileBits, ty = c.y >> kTileBits;
     if (!inBounds(tx, ty)) grow(tx, ty);
@@ -74,8 +75,75 @@ class ObservationMap {
       slot = std::make_unique<Tile>();
       ++tile_count_;
     }
-    return slot->cells[local(c)];
+    Tile& t = *slot;
+    const std::size_t k = local(c);
+    const uint64_t bit = uint64_t{1} << (k & 63);
+    t.unknown[k >> 6] &= ~bit;
+    t.transparent[k >> 6] &= ~bit;
+    t.touched[k >> 6] |= bit;
+    // A tile's first touch happens on one thread: applyDeltas allocates (touches) every tile it
+    // writes before its threads start, and each tile is then written by one thread only.
+    if (!t.stale) {
+      t.stale = true;
+      stale_.push_back(&t);
+    }
+    return t.cells[local(c)];
   }
+
+  /// What every map reads at a cell, as far as the last summarize() could tell without a search.
+  enum class Summary : uint8_t {
+    kSearch,       ///< nothing known: search the cell's entries
+    kUnknown,      ///< no entries: unknown to every node
+    kTransparent,  ///< every entry's value passes the summarize() predicate, and one is the root's
+  };
+  Summary summary(CellIndex c) const {
+    const Tile* t = tile(c.x >> kTileBits, c.y >> kTileBits);
+    if (!t) return Summary::kUnknown;
+    const std::size_t k = local(c);
+    const uint64_t bit = uint64_t{1} << (k & 63);
+    if (t->unknown[k >> 6] & bit) return Summary::kUnknown;
+    return (t->transparent[k >> 6] & bit) ? Summary::kTransparent : Summary::kSearch;
+  }
+  /// The slot of a cell unless its summary says it has no entries (then nullptr), for readers
+  /// that would only find it empty: the slot itself is not loaded.
+  const Slot* findWithEntries(CellIndex c) const {
+    const Tile* t = tile(c.x >> kTileBits, c.y >> kTileBits);
+    if (!t) return nullptr;
+    const std::size_t k = local(c);
+    return (t->unknown[k >> 6] >> (k & 63)) & 1 ? nullptr : &t->cells[k];
+  }
+  /// Summarises every cell reached through at() since the last call: kUnknown if its slot is
+  /// empty, else what `transparent(slot)` says (true: kTransparent, false: kSearch). The caller
+  /// owns the meaning: a summary stays right until at() withdraws it, so `transparent` must only
+  /// say true of slots that no change but one through at() can falsify. In parts, possibly at
+  /// once on several threads: summarizeTiles(b, e, f) for ranges covering [0, staleTiles()),
+  /// then endSummary().
+  template <class F>
+  void summarize(F&& transparent) const {
+    summarizeTiles(0, staleTiles(), transparent);
+    endSummary();
+  }
+  std::size_t staleTiles() const { return stale_.size(); }
+  template <class F>
+  void summarizeTiles(std::size_t begin, std::size_t end, F&& transparent) const {
+    for (std::size_t i = begin; i < end; ++i) {
+      Tile* t = stale_[i];
+      for (std::size_t w = 0; w < 4; ++w) {
+        for (uint64_t bits = t->touched[w]; bits != 0; bits &= bits - 1) {
+          const std::size_t k = w * 64 + static_cast<std::size_t>(__builtin_ctzll(bits));
+          const uint64_t bit = uint64_t{1} << (k & 63);
+          const Slot& s = t->cells[k];
+          if (s.empty())
+            t->unknown[w] |= bit;
+          else if (transparent(s))
+            t->transparent[w] |= bit;
+        }
+        t->touched[w] = 0;
+      }
+      t->stale = false;
+    }
+  }
+  void endSummary() const { stale_.clear(); }
 
   /// The entry of `node` in `e` by linear search, or nullptr.
   static const Entry* findEntry(const Entries& e, NodeId node) {
@@ -119,7 +187,13 @@ class ObservationMap {
  private:
   struct Tile {
     Slot cells[kTileSize * kTileSize];
+    // Summary bits, one per cell (local index): set by summarize(), cleared by at().
+    uint64_t unknown[4] = {~uint64_t{0}, ~uint64_t{0}, ~uint64_t{0}, ~uint64_t{0}};
+    uint64_t transparent[4] = {};
+    uint64_t touched[4] = {};  // reached through at() since the last summarize()
+    bool stale = false;        // listed in stale_
   };
+  static_assert(kTileSize * kTileSize == 256, "ObservationMap: summary bits assume 256 cells");
   static std::size_t local(CellIndex c) {
     return static_cast<std::size_t>(((c.y & (kTileSize - 1)) << kTileBits) |
                                     (c.x & (kTileSize - 1)));
@@ -168,6 +242,7 @@ class ObservationMap {
   }
 
   std::vector<std::unique_ptr<Tile>> tiles_;
+  mutable std::vector<Tile*> stale_;  // tiles with touched cells (summarize is a const step)
   int32_t tx0_ = 0, ty0_ = 0, tw_ = 0, th_ = 0;
   std::size_t tile_count_ = 0;
 };

@@ -165,16 +165,18 @@ double PenetrationModel::beamLikelihood(double wx, double wy, double wc, double 
   constexpr std::size_t kBatch = 16;
   dpmap::Scratch<dpmap::PenetrationCell, kBatch> value_buffer;  // written by readValues
   dpmap::PenetrationCell* values = value_buffer.v;
-  bool known[kBatch];
+  bool known[kBatch], skip[kBatch];
   double p_reach = 1.0, p = 0.0;
   for (std::size_t at = 0; at < count && p_reach > 1e-12; at += kBatch) {
     const std::size_t n = std::min(kBatch, count - at);
-    map.readValues(&cells[at], n, values, known);
+    map.readValuesOrSkip(&cells[at], n, values, known, skip);
     for (std::size_t i = 0; i < n && p_reach > 1e-12; ++i) {
+      // A cell no beam ever stopped in is transparent: p_stop = 1 - exp(0) = 0 leaves p and
+      // p_reach exactly as they are, so the exponentials are skipped (and, where the map can
+      // tell so without a search, the read: readValuesOrSkip).
+      if (skip[i]) continue;
       const dpmap::PenetrationCell& cell = values[i];
       const bool seen = known[i] && cell.d_m > 0;
-      // A cell no beam ever stopped in is transparent: p_stop = 1 - exp(0) = 0 leaves p and
-      // p_reach exactly as they are, so the exponentials are skipped.
       if (seen && cell.h == 0) continue;
       const double t0 = at + i == 0 ? 0.0 : exits[at + i - 1], t1 = exits[at + i];
       const double opacity = seen ? cell.h / cell.d_m : o_.unknown_stop_per_m;

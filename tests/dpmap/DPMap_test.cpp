@@ -11,6 +11,8 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <string>
+#include <type_traits>
 #include <vector>
 
 namespace dpmap {
@@ -35,6 +37,38 @@ void update(BinaryCell& c, Rng& rng) {
 void update(PenetrationCell& c, Rng& rng) {
   c.d_m += static_cast<float>(rng.uniform());
   c.h += static_cast<float>(rng() % 2);
+}
+
+// MapView::readValuesOrSkip against the direct reads `want` (read() of each cell): a skipped
+// cell must be known and transparent, every other answer equal to the direct one. Returns the
+// number of skipped cells.
+template <class Cell>
+std::size_t checkSkippingReads(const MapView<Cell>& view, const std::vector<CellIndex>& cells,
+                               const std::vector<const Cell*>& want, Rng& rng) {
+  std::vector<Cell> values(cells.size());
+  const std::unique_ptr<bool[]> known(new bool[cells.size()]);
+  const std::unique_ptr<bool[]> skip(new bool[cells.size()]);
+  for (std::size_t at = 0; at < cells.size();) {
+    const std::size_t n = std::min<std::size_t>(cells.size() - at, 1 + rng() % 40);
+    view.readValuesOrSkip(cells.data() + at, n, values.data() + at, known.get() + at,
+                          skip.get() + at);
+    at += n;
+  }
+  std::size_t skipped = 0;
+  for (std::size_t k = 0; k < cells.size(); ++k) {
+    const std::string where = "cell " + std::to_string(cells[k].x) + "," +
+                              std::to_string(cells[k].y) + (skip[k] ? " (skipped)" : "");
+    if (skip[k]) {
+      ++skipped;
+      EXPECT_TRUE(want[k] != nullptr && Cell::transparent(*want[k])) << where;
+      if (!(want[k] != nullptr && Cell::transparent(*want[k]))) return skipped;
+    } else {
+      EXPECT_EQ(known[k], want[k] != nullptr) << where;
+      EXPECT_TRUE(values[k] == (want[k] ? *want[k] : Cell{})) << where;
+      if (known[k] != (want[k] != nullptr)) return skipped;
+    }
+  }
+  return skipped;
 }
 
 template <class Cell>
@@ -63,6 +97,7 @@ void runOracle(const Scenario& s) {
   };
   std::map<CellIndex, bool> seen;
   ReadMemo<Cell> memo;
+  std::size_t skips = 0;
 
   for (int g = 1; g <= s.generations; ++g) {
     // Random resampling: identity, uniform draws, or collapse onto a few ancestors.
@@ -177,9 +212,19 @@ void runOracle(const Scenario& s) {
           std::vector<const Cell*> direct(cells.size(), nullptr);
           memo_view.readMany(cells.data(), cells.size(), direct.data());
           ASSERT_EQ(direct, many) << "gen " << g << " particle " << i;
+          // Skipping reads, with and without the memo, for any split into calls.
+          const NodeMapView<Cell> plain_view(m, m.sharedReadKey(leaves[i]), nullptr);
+          skips += checkSkippingReads(again ? memo_view : plain_view, cells, many, rng);
         }
       }
     }
+  }
+  // The summary must have let some reads skip (the oracle's penetration writes leave many
+  // cells transparent); the binary cell has no transparent value.
+  if (std::is_same_v<Cell, PenetrationCell>) {
+    EXPECT_GT(skips, 0u);
+  } else {
+    EXPECT_EQ(skips, 0u);
   }
 }
 
@@ -247,6 +292,7 @@ void runDeltaOracle(std::size_t threads, uint64_t seed, bool prune_first = false
   std::vector<Oracle> oracle(P);
   std::map<CellIndex, bool> seen;
   std::vector<CellIndex> touched;
+  std::size_t skips = 0;
   for (int g = 1; g <= 40; ++g) {
     // Ancestors sorted (as systematic resampling gives, siblings adjacent) or shuffled.
     std::vector<std::size_t> anc(P);
@@ -330,9 +376,15 @@ void runDeltaOracle(std::size_t threads, uint64_t seed, bool prune_first = false
         }
         ASSERT_EQ(many[k], got) << "gen " << g << " particle " << i;
       }
+      skips += checkSkippingReads(NodeMapView<Cell>(m, leaves[i]), touched, many, rng);
     }
   }
   EXPECT_GT(m.cells().tileCount(), 20u);  // the work was spread over many tiles
+  if (std::is_same_v<Cell, PenetrationCell>) {
+    EXPECT_GT(skips, 0u);
+  } else {
+    EXPECT_EQ(skips, 0u);
+  }
 }
 
 TEST(DPMapOracle, AppliedDeltasOneThread) {
