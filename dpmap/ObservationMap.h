@@ -73,13 +73,16 @@ class ObservationMap {
     auto& slot = tiles_[index(tx, ty)];
     if (!slot) {
       slot = std::make_unique<Tile>();
+      slot->tx = tx;
+      slot->ty = ty;
       ++tile_count_;
     }
     Tile& t = *slot;
+    TileSummary& sum = summary_[index(tx, ty)];
     const std::size_t k = local(c);
     const uint64_t bit = uint64_t{1} << (k & 63);
-    t.unknown[k >> 6] &= ~bit;
-    t.transparent[k >> 6] &= ~bit;
+    sum.unknown[k >> 6] &= ~bit;
+    sum.transparent[k >> 6] &= ~bit;
     t.touched[k >> 6] |= bit;
     // A tile's first touch happens on one thread: applyDeltas allocates (touches) every tile it
     // writes before its threads start, and each tile is then written by one thread only.
@@ -97,20 +100,23 @@ class ObservationMap {
     kTransparent,  ///< every entry's value passes the summarize() predicate, and one is the root's
   };
   Summary summary(CellIndex c) const {
-    const Tile* t = tile(c.x >> kTileBits, c.y >> kTileBits);
-    if (!t) return Summary::kUnknown;
+    const int32_t tx = c.x >> kTileBits, ty = c.y >> kTileBits;
+    if (!inBounds(tx, ty)) return Summary::kUnknown;
+    const TileSummary& sum = summary_[index(tx, ty)];
     const std::size_t k = local(c);
     const uint64_t bit = uint64_t{1} << (k & 63);
-    if (t->unknown[k >> 6] & bit) return Summary::kUnknown;
-    return (t->transparent[k >> 6] & bit) ? Summary::kTransparent : Summary::kSearch;
+    if (sum.unknown[k >> 6] & bit) return Summary::kUnknown;
+    return (sum.transparent[k >> 6] & bit) ? Summary::kTransparent : Summary::kSearch;
   }
   /// The slot of a cell unless its summary says it has no entries (then nullptr), for readers
   /// that would only find it empty: the slot itself is not loaded.
   const Slot* findWithEntries(CellIndex c) const {
-    const Tile* t = tile(c.x >> kTileBits, c.y >> kTileBits);
-    if (!t) return nullptr;
-    const std::size_t k = local(c);
-    return (t->unknown[k >> 6] >> (k & 63)) & 1 ? nullptr : &t->cells[k];
+    const int32_t tx = c.x >> kTileBits, ty = c.y >> kTileBits;
+    if (!inBounds(tx, ty)) return nullptr;
+    const std::size_t i = index(tx, ty), k = local(c);
+    // Cells of a tile never allocated are unknown in its summary: only at() clears the bits.
+    if ((summary_[i].unknown[k >> 6] >> (k & 63)) & 1) return nullptr;
+    return &tiles_[i]->cells[k];
   }
   /// Summarises every cell reached through at() since the last call: kUnknown if its slot is
   /// empty, else what `transparent(slot)` says (true: kTransparent, false: kSearch). The caller
@@ -128,15 +134,16 @@ class ObservationMap {
   void summarizeTiles(std::size_t begin, std::size_t end, F&& transparent) const {
     for (std::size_t i = begin; i < end; ++i) {
       Tile* t = stale_[i];
+      TileSummary& sum = summary_[index(t->tx, t->ty)];
       for (std::size_t w = 0; w < 4; ++w) {
         for (uint64_t bits = t->touched[w]; bits != 0; bits &= bits - 1) {
           const std::size_t k = w * 64 + static_cast<std::size_t>(__builtin_ctzll(bits));
           const uint64_t bit = uint64_t{1} << (k & 63);
           const Slot& s = t->cells[k];
           if (s.empty())
-            t->unknown[w] |= bit;
+            sum.unknown[w] |= bit;
           else if (transparent(s))
-            t->transparent[w] |= bit;
+            sum.transparent[w] |= bit;
         }
         t->touched[w] = 0;
       }
@@ -177,7 +184,8 @@ class ObservationMap {
 
   /// Approximate heap bytes used by the grid and its entries.
   std::size_t memoryBytes() const {
-    std::size_t b = tiles_.capacity() * sizeof(std::unique_ptr<Tile>) + tile_count_ * sizeof(Tile);
+    std::size_t b = tiles_.capacity() * sizeof(std::unique_ptr<Tile>) + tile_count_ * sizeof(Tile) +
+                    summary_.capacity() * sizeof(TileSummary);
     for (const auto& t : tiles_)
       if (t)
         for (const auto& e : t->cells) b += e.entries.heapBytes();
@@ -187,11 +195,16 @@ class ObservationMap {
  private:
   struct Tile {
     Slot cells[kTileSize * kTileSize];
-    // Summary bits, one per cell (local index): set by summarize(), cleared by at().
+    uint64_t touched[4] = {};  // cells reached through at() since the last summarize()
+    int32_t tx = 0, ty = 0;    // tile coordinates
+    bool stale = false;        // listed in stale_
+  };
+  /// A tile's summary bits, one per cell (local index): set by summarize(), cleared by at().
+  /// Kept apart from the tiles, in one array laid out as tiles_: a reader gets a cell's bits with
+  /// one load, without first loading its tile's pointer.
+  struct alignas(64) TileSummary {
     uint64_t unknown[4] = {~uint64_t{0}, ~uint64_t{0}, ~uint64_t{0}, ~uint64_t{0}};
     uint64_t transparent[4] = {};
-    uint64_t touched[4] = {};  // reached through at() since the last summarize()
-    bool stale = false;        // listed in stale_
   };
   static_assert(kTileSize * kTileSize == 256, "ObservationMap: summary bits assume 256 cells");
   static std::size_t local(CellIndex c) {
@@ -230,11 +243,16 @@ class ObservationMap {
     if ((x1 - x0) * (y1 - y0) > (int64_t{1} << 31))
       throw InvalidArgument("observation map: the map would span more than 2^31 tiles");
     std::vector<std::unique_ptr<Tile>> next(static_cast<std::size_t>((x1 - x0) * (y1 - y0)));
+    std::vector<TileSummary> next_summary(next.size());
     for (int32_t j = 0; j < th_; ++j)
-      for (int32_t i = 0; i < tw_; ++i)
-        next[static_cast<std::size_t>((ty0_ + j - y0) * (x1 - x0) + (tx0_ + i - x0))] =
-            std::move(tiles_[static_cast<std::size_t>(j) * tw_ + i]);
+      for (int32_t i = 0; i < tw_; ++i) {
+        const auto to = static_cast<std::size_t>((ty0_ + j - y0) * (x1 - x0) + (tx0_ + i - x0));
+        const auto from = static_cast<std::size_t>(j) * tw_ + i;
+        next[to] = std::move(tiles_[from]);
+        next_summary[to] = summary_[from];
+      }
     tiles_ = std::move(next);
+    summary_ = std::move(next_summary);
     tx0_ = static_cast<int32_t>(x0);
     ty0_ = static_cast<int32_t>(y0);
     tw_ = static_cast<int32_t>(x1 - x0);
@@ -242,7 +260,8 @@ class ObservationMap {
   }
 
   std::vector<std::unique_ptr<Tile>> tiles_;
-  mutable std::vector<Tile*> stale_;  // tiles with touched cells (summarize is a const step)
+  mutable std::vector<TileSummary> summary_;  // by tile, as tiles_ (summarize is a const step)
+  mutable std::vector<Tile*> stale_;          // tiles with touched cells
   int32_t tx0_ = 0, ty0_ = 0, tw_ = 0, th_ = 0;
   std::size_t tile_count_ = 0;
 };
