@@ -627,6 +627,53 @@ TEST(DPMap, PrunedCellsGiveBackTheirRoom) {
   for (const NodeId n : gen2) EXPECT_FALSE(m.read(n, {0, 0})->occupied());  // gen1[1]'s value
 }
 
+// The grid's summary: a cell every map sees as transparent (the root's entry and a particle's,
+// both never stopped in) is skipped; once one particle's beam stops there it is read again, and
+// each particle gets its own value.
+TEST(DPMap, CellsTransparentInEveryMapAreSkippedUntilABeamStopsThere) {
+  DPMap<PenetrationCell> m;
+  const NodeId root = m.tree().addRoot({0, 0, 0});
+  m.write(root, {3, 3}).d_m = 1.0f;      // transparent
+  m.write(root, {4, 3}) = {1.0f, 1.0f};  // a beam stopped here
+  std::vector<NodeId> leaves = {m.tree().addChild(root, {0, 0, 0}, 0, 1),
+                                m.tree().addChild(root, {0, 0, 0}, 0, 1)};
+  m.prune({root}, leaves);
+  m.write(leaves[0], {3, 3}).d_m += 0.5f;  // still transparent, in one particle's own entry
+  m.indexWrites();
+  m.prepareReads();
+  const std::vector<CellIndex> cells = {{3, 3}, {4, 3}, {5, 3}, {900, 900}};
+  const auto readBoth = [&](NodeId leaf, std::vector<PenetrationCell>& values,
+                            std::vector<char>& known, std::vector<char>& skip) {
+    bool k[4] = {}, sk[4] = {};  // a skipped cell's known flag stays as it was
+    values.assign(4, PenetrationCell{-1, -1});
+    NodeMapView<PenetrationCell>(m, leaf).readValuesOrSkip(cells.data(), 4, values.data(), k, sk);
+    known.assign(k, k + 4);
+    skip.assign(sk, sk + 4);
+  };
+  std::vector<PenetrationCell> v;
+  std::vector<char> known, skip;
+  for (const NodeId leaf : leaves) {
+    readBoth(leaf, v, known, skip);
+    EXPECT_EQ(skip, (std::vector<char>{1, 0, 0, 0}));
+    EXPECT_EQ(known, (std::vector<char>{0, 1, 0, 0}));
+    EXPECT_TRUE((v[1] == PenetrationCell{1.0f, 1.0f}));
+    EXPECT_TRUE((v[2] == PenetrationCell{}));
+  }
+  // Particle 1's beam stops in (3, 3): the summary withdraws the skip for every particle.
+  std::vector<NodeId> next = {m.tree().addChild(leaves[0], {0, 0, 0}, 0, 2),
+                              m.tree().addChild(leaves[1], {0, 0, 0}, 0, 2)};
+  m.prune(leaves, next);
+  m.write(next[1], {3, 3}).h += 1.0f;
+  m.indexWrites();
+  m.prepareReads();
+  readBoth(next[0], v, known, skip);
+  EXPECT_EQ(skip[0], 0);
+  EXPECT_TRUE((v[0] == PenetrationCell{1.5f, 0.0f}));
+  readBoth(next[1], v, known, skip);
+  EXPECT_EQ(skip[0], 0);
+  EXPECT_TRUE((v[0] == PenetrationCell{1.0f, 1.0f}));
+}
+
 TEST(DPMap, ReadOfUnwrittenRegionIsUnknown) {
   DPMap<BinaryCell> m;
   const NodeId root = m.tree().addRoot({0, 0, 0});
