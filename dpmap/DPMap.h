@@ -873,12 +873,16 @@ class DPMap final : private PruneListener {
   void summarizeCells() const {
     const NodeId root = tree_.root();
     const auto transparent = [root](const Slot& s) {
-      bool has_root = false;
-      for (const Entry& e : s.entries) {
-        if (!Cell::transparent(e.value)) return false;
-        has_root = has_root || e.node == root;
-      }
-      return has_root;
+      // The root's entry, if any, heads the sorted entries (pre-order 0 in every index) or is
+      // in the unsorted tail: most cells answer here, without a pass over their entries.
+      const Entry* e = s.entries.data();
+      bool has_root = s.sorted > 0 && e[0].node == root;
+      for (std::size_t i = s.sorted; i < s.entries.size() && !has_root; ++i)
+        has_root = e[i].node == root;
+      if (!has_root) return false;
+      for (std::size_t i = 0; i < s.entries.size(); ++i)
+        if (!Cell::transparent(e[i].value)) return false;
+      return true;
     };
     // Tiles split in contiguous runs over the pool's threads (a tile's bits are its own).
     const std::size_t n = grid_.staleTiles();
