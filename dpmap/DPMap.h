@@ -201,6 +201,14 @@ class DPMap final : private PruneListener {
   /// answered without a look, the others are read by readValues.
   void readValuesOrSkip(const ReadKey& key, const CellIndex* cells, std::size_t n, Cell* values,
                         bool* known, bool* skip, ReadMemo<Cell>* memo = nullptr) const {
+    if (!grid_.summaryFresh()) {  // written since the last prepareReads(): no skips
+      if (memo)
+        readValues(key, cells, n, values, known, *memo);
+      else
+        readValues(key, cells, n, values, known);
+      std::fill(skip, skip + n, false);
+      return;
+    }
     Scratch<CellIndex, kBatch> rest_cells;
     Scratch<Cell, kBatch> rest_values;
     CellIndex* rest = rest_cells.v;
@@ -622,10 +630,12 @@ class DPMap final : private PruneListener {
     // The slots of kBatch cells are fetched together first: deciding what each cell needs
     // waits on its slot, and the loads overlap only when they are issued ahead.
     const Slot* found[kBatch];
+    const bool summary = grid_.summaryFresh();
     for (std::size_t j0 = 0; j0 < n; j0 += kBatch) {
       const std::size_t nj = std::min(kBatch, n - j0);
       for (std::size_t i = 0; i < nj; ++i) {
-        found[i] = grid_.findWithEntries(cells[j0 + i]);  // unknown cells: no slot loaded
+        // With a fresh summary, cells it says are unknown to every map load no slot.
+        found[i] = summary ? grid_.findWithEntries(cells[j0 + i]) : grid_.find(cells[j0 + i]);
         if (found[i]) __builtin_prefetch(found[i]);
       }
       for (std::size_t i = 0; i < nj; ++i) {
@@ -869,7 +879,8 @@ class DPMap final : private PruneListener {
   /// a cell is transparent in every map if all its entries are (Cell::transparent) and one of
   /// them is the root's, which every node reads through. Only a change through grid_.at() can
   /// make that false: a write, or a prune deleting and relabelling entries (the root's entries
-  /// are never deleted; merged into another node they are still the root's).
+  /// are never deleted; merged into another node they are still the root's). Readers use the
+  /// summary only while it is fresh (nothing reached through grid_.at() since).
   void summarizeCells() const {
     const NodeId root = tree_.root();
     const auto transparent = [root](const Slot& s) {

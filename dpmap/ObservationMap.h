@@ -66,7 +66,7 @@ class ObservationMap {
     return t ? &t->cells[local(c)] : nullptr;
   }
   /// The slot of a cell, allocating (and growing the grid) as needed. Slots never move. The
-  /// caller may change the slot: its summary is withdrawn until the next summarize().
+  /// caller may change the slot: the summary is not fresh until the next summarize().
   Slot& at(CellIndex c) {
     const int32_t tx = c.x >> kTileBits, ty = c.y >> kTileBits;
     if (!inBounds(tx, ty)) grow(tx, ty);
@@ -78,12 +78,8 @@ class ObservationMap {
       ++tile_count_;
     }
     Tile& t = *slot;
-    TileSummary& sum = summary_[index(tx, ty)];
     const std::size_t k = local(c);
-    const uint64_t bit = uint64_t{1} << (k & 63);
-    sum.unknown[k >> 6] &= ~bit;
-    sum.transparent[k >> 6] &= ~bit;
-    t.touched[k >> 6] |= bit;
+    t.touched[k >> 6] |= uint64_t{1} << (k & 63);
     // A tile's first touch happens on one thread: applyDeltas allocates (touches) every tile it
     // writes before its threads start, and each tile is then written by one thread only.
     if (!t.stale) {
@@ -93,6 +89,9 @@ class ObservationMap {
     return t.cells[local(c)];
   }
 
+  /// True if no cell was reached through at() since the last summarize(): only then do
+  /// summary() and findWithEntries() answer for the map as it is.
+  bool summaryFresh() const { return stale_.empty(); }
   /// What every map reads at a cell, as far as the last summarize() could tell without a search.
   enum class Summary : uint8_t {
     kSearch,       ///< nothing known: search the cell's entries
@@ -109,7 +108,7 @@ class ObservationMap {
     return (sum.transparent[k >> 6] & bit) ? Summary::kTransparent : Summary::kSearch;
   }
   /// The slot of a cell unless its summary says it has no entries (then nullptr), for readers
-  /// that would only find it empty: the slot itself is not loaded.
+  /// that would only find it empty: the slot itself is not loaded. Needs a fresh summary.
   const Slot* findWithEntries(CellIndex c) const {
     const int32_t tx = c.x >> kTileBits, ty = c.y >> kTileBits;
     if (!inBounds(tx, ty)) return nullptr;
@@ -120,10 +119,10 @@ class ObservationMap {
   }
   /// Summarises every cell reached through at() since the last call: kUnknown if its slot is
   /// empty, else what `transparent(slot)` says (true: kTransparent, false: kSearch). The caller
-  /// owns the meaning: a summary stays right until at() withdraws it, so `transparent` must only
-  /// say true of slots that no change but one through at() can falsify. In parts, possibly at
-  /// once on several threads: summarizeTiles(b, e, f) for ranges covering [0, staleTiles()),
-  /// then endSummary().
+  /// owns the meaning: a cell's summary is only made again once at() reached it, so
+  /// `transparent` must only say true of slots that no change but one through at() can falsify. In
+  /// parts, possibly at once on several threads: summarizeTiles(b, e, f) for ranges covering [0,
+  /// staleTiles()), then endSummary().
   template <class F>
   void summarize(F&& transparent) const {
     summarizeTiles(0, staleTiles(), transparent);
@@ -140,10 +139,10 @@ class ObservationMap {
           const std::size_t k = w * 64 + static_cast<std::size_t>(__builtin_ctzll(bits));
           const uint64_t bit = uint64_t{1} << (k & 63);
           const Slot& s = t->cells[k];
-          if (s.empty())
-            sum.unknown[w] |= bit;
-          else if (transparent(s))
-            sum.transparent[w] |= bit;
+          const bool unknown = s.empty();
+          sum.unknown[w] = unknown ? sum.unknown[w] | bit : sum.unknown[w] & ~bit;
+          sum.transparent[w] =
+              !unknown && transparent(s) ? sum.transparent[w] | bit : sum.transparent[w] & ~bit;
         }
         t->touched[w] = 0;
       }
@@ -199,7 +198,7 @@ class ObservationMap {
     int32_t tx = 0, ty = 0;    // tile coordinates
     bool stale = false;        // listed in stale_
   };
-  /// A tile's summary bits, one per cell (local index): set by summarize(), cleared by at().
+  /// A tile's summary bits, one per cell (local index), as summarize() last found the cell.
   /// Kept apart from the tiles, in one array laid out as tiles_: a reader gets a cell's bits with
   /// one load, without first loading its tile's pointer.
   struct alignas(64) TileSummary {
