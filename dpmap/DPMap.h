@@ -434,6 +434,8 @@ class DPMap final : private PruneListener {
       lane.begin();
       lane.created.assign(nodes.size(), 0);
       std::size_t lane_tile = SIZE_MAX;
+      CellIndex lane_cell{};
+      const auto transparent = [this](const Slot& s) { return transparentToAll(s); };
       // kBatch ops at a time: first the searches each will need (for its own entry or its
       // parent's value), interleaved; then the ops in order. Appends leave the sorted heads,
       // and so the searches' answers, as they were.
@@ -460,13 +462,17 @@ class DPMap final : private PruneListener {
           const std::size_t q = q0 + i;
           const DeltaOp<Cell>& op = *order_[q];
           if (const std::size_t b = bucket(op.cell); b != lane_tile) {
+            // The tile before is done: summarised while its cells are in cache.
+            if (lane_tile != SIZE_MAX) grid_.summarizeTileOf(lane_cell, transparent);
             lane_tile = b;
             lane.nextTile();
           }
+          lane_cell = op.cell;
           created_[q] = applyOne(leaf_[op.particle], op, *at[i], lane, true, lo[i]);
           lane.created[op.particle] += created_[q];
         }
       }
+      if (lane_tile != SIZE_MAX) grid_.summarizeTileOf(lane_cell, transparent);
     };
     forLanes(pool, n_lanes, run);
     finishLanes(n_lanes);
@@ -882,19 +888,7 @@ class DPMap final : private PruneListener {
   /// are never deleted; merged into another node they are still the root's). Readers use the
   /// summary only while it is fresh (nothing reached through grid_.at() since).
   void summarizeCells() const {
-    const NodeId root = tree_.root();
-    const auto transparent = [root](const Slot& s) {
-      // The root's entry, if any, heads the sorted entries (pre-order 0 in every index) or is
-      // in the unsorted tail: most cells answer here, without a pass over their entries.
-      const Entry* e = s.entries.data();
-      bool has_root = s.sorted > 0 && e[0].node == root;
-      for (std::size_t i = s.sorted; i < s.entries.size() && !has_root; ++i)
-        has_root = e[i].node == root;
-      if (!has_root) return false;
-      for (std::size_t i = 0; i < s.entries.size(); ++i)
-        if (!Cell::transparent(e[i].value)) return false;
-      return true;
-    };
+    const auto transparent = [this](const Slot& s) { return transparentToAll(s); };
     // Tiles split in contiguous runs over the pool's threads (a tile's bits are its own).
     const std::size_t n = grid_.staleTiles();
     const std::size_t lanes = (pool_ && n >= 64) ? pool_->threads() : 1;
@@ -902,6 +896,19 @@ class DPMap final : private PruneListener {
       grid_.summarizeTiles(n * k / lanes, n * (k + 1) / lanes, transparent);
     });
     grid_.endSummary();
+  }
+  bool transparentToAll(const Slot& s) const {
+    // The root's entry, if any, heads the sorted entries (pre-order 0 in every index) or is in
+    // the unsorted tail: most cells answer here, without a pass over their entries.
+    const NodeId root = tree_.root();
+    const Entry* e = s.entries.data();
+    bool has_root = s.sorted > 0 && e[0].node == root;
+    for (std::size_t i = s.sorted; i < s.entries.size() && !has_root; ++i)
+      has_root = e[i].node == root;
+    if (!has_root) return false;
+    for (std::size_t i = 0; i < s.entries.size(); ++i)
+      if (!Cell::transparent(e[i].value)) return false;
+    return true;
   }
 
   /// Pre-order DFS numbering of the current tree.

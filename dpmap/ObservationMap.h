@@ -133,21 +133,19 @@ class ObservationMap {
   void summarizeTiles(std::size_t begin, std::size_t end, F&& transparent) const {
     for (std::size_t i = begin; i < end; ++i) {
       Tile* t = stale_[i];
-      TileSummary& sum = summary_[index(t->tx, t->ty)];
-      for (std::size_t w = 0; w < 4; ++w) {
-        for (uint64_t bits = t->touched[w]; bits != 0; bits &= bits - 1) {
-          const std::size_t k = w * 64 + static_cast<std::size_t>(__builtin_ctzll(bits));
-          const uint64_t bit = uint64_t{1} << (k & 63);
-          const Slot& s = t->cells[k];
-          const bool unknown = s.empty();
-          sum.unknown[w] = unknown ? sum.unknown[w] | bit : sum.unknown[w] & ~bit;
-          sum.transparent[w] =
-              !unknown && transparent(s) ? sum.transparent[w] | bit : sum.transparent[w] & ~bit;
-        }
-        t->touched[w] = 0;
-      }
+      summarizeTile(*t, summary_[index(t->tx, t->ty)], transparent);
       t->stale = false;
     }
+  }
+  /// Summarises the touched cells of the tile holding c now, while they are in cache (the
+  /// tile stays listed; its cells are not summarised again unless at() reaches them again).
+  /// Callers on several threads must own the tiles they pass.
+  template <class F>
+  void summarizeTileOf(CellIndex c, F&& transparent) const {
+    const int32_t tx = c.x >> kTileBits, ty = c.y >> kTileBits;
+    if (!inBounds(tx, ty)) return;
+    const std::size_t i = index(tx, ty);
+    if (Tile* t = tiles_[i].get()) summarizeTile(*t, summary_[i], transparent);
   }
   void endSummary() const { stale_.clear(); }
 
@@ -206,6 +204,21 @@ class ObservationMap {
     uint64_t transparent[4] = {};
   };
   static_assert(kTileSize * kTileSize == 256, "ObservationMap: summary bits assume 256 cells");
+  template <class F>
+  static void summarizeTile(Tile& t, TileSummary& sum, F&& transparent) {
+    for (std::size_t w = 0; w < 4; ++w) {
+      for (uint64_t bits = t.touched[w]; bits != 0; bits &= bits - 1) {
+        const std::size_t k = w * 64 + static_cast<std::size_t>(__builtin_ctzll(bits));
+        const uint64_t bit = uint64_t{1} << (k & 63);
+        const Slot& s = t.cells[k];
+        const bool unknown = s.empty();
+        sum.unknown[w] = unknown ? sum.unknown[w] | bit : sum.unknown[w] & ~bit;
+        sum.transparent[w] =
+            !unknown && transparent(s) ? sum.transparent[w] | bit : sum.transparent[w] & ~bit;
+      }
+      t.touched[w] = 0;
+    }
+  }
   static std::size_t local(CellIndex c) {
     return static_cast<std::size_t>(((c.y & (kTileSize - 1)) << kTileBits) |
                                     (c.x & (kTileSize - 1)));
