@@ -255,6 +255,8 @@ class DPMap final : private PruneListener {
 
   /// The node's own entry at c, created as a copy of the inherited value (or Cell{} if the
   /// cell is unknown to the node, then *was_unknown = true). Appends c to the node's cell list.
+  /// The reference may be written until the next prepareReads(), indexWrites() or prune(): the
+  /// grid's summary of the cell is made again there, from what the entry holds then.
   Cell& write(NodeId node, CellIndex c, bool* was_unknown = nullptr) {
     if (!tree_.valid(node)) throw InvalidArgument("DPMap::write: invalid node");
     Slot& s = grid_.at(c);
@@ -517,7 +519,8 @@ class DPMap final : private PruneListener {
     summarizeCells();
   }
 
-  /// Rebuilds the ancestry index if the tree's structure changed. Call before parallel reads.
+  /// Rebuilds the ancestry index if the tree's structure changed, and summarises the cells
+  /// changed since the last call. Call before parallel reads, from one thread.
   void prepareReads() const {
     if (!indexFresh()) {
       rebuildIndex();

@@ -36,6 +36,9 @@ struct __attribute__((packed)) CellEntry<Cell, true> {
 }  // namespace detail
 
 template <class Cell>
+class DPMap;
+
+template <class Cell>
 class ObservationMap {
  public:
   static constexpr uint32_t kNoUp = 0xffffffffu;
@@ -117,37 +120,6 @@ class ObservationMap {
     if ((summary_[i].unknown[k >> 6] >> (k & 63)) & 1) return nullptr;
     return &tiles_[i]->cells[k];
   }
-  /// Summarises every cell reached through at() since the last call: kUnknown if its slot is
-  /// empty, else what `transparent(slot)` says (true: kTransparent, false: kSearch). The caller
-  /// owns the meaning: a cell's summary is only made again once at() reached it, so
-  /// `transparent` must only say true of slots that no change but one through at() can falsify. In
-  /// parts, possibly at once on several threads: summarizeTiles(b, e, f) for ranges covering [0,
-  /// staleTiles()), then endSummary().
-  template <class F>
-  void summarize(F&& transparent) const {
-    summarizeTiles(0, staleTiles(), transparent);
-    endSummary();
-  }
-  std::size_t staleTiles() const { return stale_.size(); }
-  template <class F>
-  void summarizeTiles(std::size_t begin, std::size_t end, F&& transparent) const {
-    for (std::size_t i = begin; i < end; ++i) {
-      Tile* t = stale_[i];
-      summarizeTile(*t, summary_[index(t->tx, t->ty)], transparent);
-      t->stale = false;
-    }
-  }
-  /// Summarises the touched cells of the tile holding c now, while they are in cache (the
-  /// tile stays listed; its cells are not summarised again unless at() reaches them again).
-  /// Callers on several threads must own the tiles they pass.
-  template <class F>
-  void summarizeTileOf(CellIndex c, F&& transparent) const {
-    const int32_t tx = c.x >> kTileBits, ty = c.y >> kTileBits;
-    if (!inBounds(tx, ty)) return;
-    const std::size_t i = index(tx, ty);
-    if (Tile* t = tiles_[i].get()) summarizeTile(*t, summary_[i], transparent);
-  }
-  void endSummary() const { stale_.clear(); }
 
   /// The entry of `node` in `e` by linear search, or nullptr.
   static const Entry* findEntry(const Entries& e, NodeId node) {
@@ -190,6 +162,40 @@ class ObservationMap {
   }
 
  private:
+  // Made by DPMap only (it owns the predicate's meaning and when the summary is made).
+  template <class>
+  friend class DPMap;
+  /// Summarises every cell reached through at() since the last call: kUnknown if its slot is
+  /// empty, else what `transparent(slot)` says (true: kTransparent, false: kSearch). The caller
+  /// owns the meaning: a cell's summary is only made again once at() reached it, so
+  /// `transparent` must only say true of slots that no change but one through at() can falsify. In
+  /// parts, possibly at once on several threads: summarizeTiles(b, e, f) for ranges covering [0,
+  /// staleTiles()), then endSummary().
+  template <class F>
+  void summarize(F&& transparent) const {
+    summarizeTiles(0, staleTiles(), transparent);
+    endSummary();
+  }
+  std::size_t staleTiles() const { return stale_.size(); }
+  template <class F>
+  void summarizeTiles(std::size_t begin, std::size_t end, F&& transparent) const {
+    for (std::size_t i = begin; i < end; ++i) {
+      Tile* t = stale_[i];
+      summarizeTile(*t, summary_[index(t->tx, t->ty)], transparent);
+      t->stale = false;
+    }
+  }
+  /// Summarises the touched cells of the tile holding c now, while they are in cache (the
+  /// tile stays listed; its cells are not summarised again unless at() reaches them again).
+  /// Callers on several threads must own the tiles they pass.
+  template <class F>
+  void summarizeTileOf(CellIndex c, F&& transparent) const {
+    const int32_t tx = c.x >> kTileBits, ty = c.y >> kTileBits;
+    if (!inBounds(tx, ty)) return;
+    const std::size_t i = index(tx, ty);
+    if (Tile* t = tiles_[i].get()) summarizeTile(*t, summary_[i], transparent);
+  }
+  void endSummary() const { stale_.clear(); }
   struct Tile {
     Slot cells[kTileSize * kTileSize];
     uint64_t touched[4] = {};  // cells reached through at() since the last summarize()
