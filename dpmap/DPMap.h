@@ -201,11 +201,14 @@ class DPMap final : private PruneListener {
   /// answered without a look, the others are read by readValues.
   void readValuesOrSkip(const ReadKey& key, const CellIndex* cells, std::size_t n, Cell* values,
                         bool* known, bool* skip, ReadMemo<Cell>* memo = nullptr) const {
-    if (!grid_.summaryFresh()) {  // written since the last prepareReads(): no skips
+    const auto read = [&](const CellIndex* c, std::size_t m, Cell* v, bool* k) {
       if (memo)
-        readValues(key, cells, n, values, known, *memo);
+        readValues(key, c, m, v, k, *memo);
       else
-        readValues(key, cells, n, values, known);
+        readValues(key, c, m, v, k);
+    };
+    if (!grid_.summaryFresh()) {  // written since the last prepareReads(): no skips
+      read(cells, n, values, known);
       std::fill(skip, skip + n, false);
       return;
     }
@@ -231,10 +234,7 @@ class DPMap final : private PruneListener {
         }
       }
       if (m == 0) continue;
-      if (memo)
-        readValues(key, rest, m, got, got_known, *memo);
-      else
-        readValues(key, rest, m, got, got_known);
+      read(rest, m, got, got_known);
       for (std::size_t i = 0; i < m; ++i) {
         values[at[i]] = got[i];
         known[at[i]] = got_known[i];
@@ -884,12 +884,13 @@ class DPMap final : private PruneListener {
     s.flags |= kDirty | flags;
   }
 
-  /// The grid's summary of the cells changed since it was last made (ObservationMap::summarize):
-  /// a cell is transparent in every map if all its entries are (Cell::transparent) and one of
-  /// them is the root's, which every node reads through. Only a change through grid_.at() can
-  /// make that false: a write, or a prune deleting and relabelling entries (the root's entries
-  /// are never deleted; merged into another node they are still the root's). Readers use the
-  /// summary only while it is fresh (nothing reached through grid_.at() since).
+  /// The grid's summary of the cells changed since it was last made
+  /// (ObservationMap::summarizeTiles): a cell is transparent in every map if all its entries are
+  /// (Cell::transparent) and one of them is the root's, which every node reads through. Only a
+  /// change through grid_.at() can make that false: a write, or a prune deleting and relabelling
+  /// entries (the root's entries are never deleted; merged into another node they are still the
+  /// root's). Readers use the summary only while it is fresh (nothing reached through grid_.at()
+  /// since).
   void summarizeCells() const {
     const auto transparent = [this](const Slot& s) { return transparentToAll(s); };
     // Tiles split in contiguous runs over the pool's threads (a tile's bits are its own).

@@ -69,7 +69,7 @@ class ObservationMap {
     return t ? &t->cells[local(c)] : nullptr;
   }
   /// The slot of a cell, allocating (and growing the grid) as needed. Slots never move. The
-  /// caller may change the slot: the summary is not fresh until the next summarize().
+  /// caller may change the slot: the summary is not fresh until it is next made (DPMap).
   Slot& at(CellIndex c) {
     const int32_t tx = c.x >> kTileBits, ty = c.y >> kTileBits;
     if (!inBounds(tx, ty)) grow(tx, ty);
@@ -89,17 +89,17 @@ class ObservationMap {
       t.stale = true;
       stale_.push_back(&t);
     }
-    return t.cells[local(c)];
+    return t.cells[k];
   }
 
-  /// True if no cell was reached through at() since the last summarize(): only then do
+  /// True if no cell was reached through at() since the summary was last made: only then do
   /// summary() and findWithEntries() answer for the map as it is.
   bool summaryFresh() const { return stale_.empty(); }
-  /// What every map reads at a cell, as far as the last summarize() could tell without a search.
+  /// What every map reads at a cell, as far as the last summary could tell without a search.
   enum class Summary : uint8_t {
     kSearch,       ///< nothing known: search the cell's entries
     kUnknown,      ///< no entries: unknown to every node
-    kTransparent,  ///< every entry's value passes the summarize() predicate, and one is the root's
+    kTransparent,  ///< every entry's value passes the summary's predicate, and one is the root's
   };
   Summary summary(CellIndex c) const {
     const int32_t tx = c.x >> kTileBits, ty = c.y >> kTileBits;
@@ -116,7 +116,7 @@ class ObservationMap {
     const int32_t tx = c.x >> kTileBits, ty = c.y >> kTileBits;
     if (!inBounds(tx, ty)) return nullptr;
     const std::size_t i = index(tx, ty), k = local(c);
-    // Cells of a tile never allocated are unknown in its summary: only at() clears the bits.
+    // Cells of a tile never allocated are unknown in its summary (the bits' initial value).
     if ((summary_[i].unknown[k >> 6] >> (k & 63)) & 1) return nullptr;
     return &tiles_[i]->cells[k];
   }
@@ -165,17 +165,12 @@ class ObservationMap {
   // Made by DPMap only (it owns the predicate's meaning and when the summary is made).
   template <class>
   friend class DPMap;
-  /// Summarises every cell reached through at() since the last call: kUnknown if its slot is
-  /// empty, else what `transparent(slot)` says (true: kTransparent, false: kSearch). The caller
-  /// owns the meaning: a cell's summary is only made again once at() reached it, so
-  /// `transparent` must only say true of slots that no change but one through at() can falsify. In
-  /// parts, possibly at once on several threads: summarizeTiles(b, e, f) for ranges covering [0,
-  /// staleTiles()), then endSummary().
-  template <class F>
-  void summarize(F&& transparent) const {
-    summarizeTiles(0, staleTiles(), transparent);
-    endSummary();
-  }
+  /// Summarising: every cell reached through at() since the last summary gets kUnknown if its
+  /// slot is empty, else what `transparent(slot)` says (true: kTransparent, false: kSearch). The
+  /// caller owns the meaning: a cell's summary is only made again once at() reached it, so
+  /// `transparent` must only say true of slots that no change but one through at() can falsify.
+  /// summarizeTiles(b, e, f) for ranges covering [0, staleTiles()), possibly at once on several
+  /// threads, then endSummary().
   std::size_t staleTiles() const { return stale_.size(); }
   template <class F>
   void summarizeTiles(std::size_t begin, std::size_t end, F&& transparent) const {
@@ -198,11 +193,11 @@ class ObservationMap {
   void endSummary() const { stale_.clear(); }
   struct Tile {
     Slot cells[kTileSize * kTileSize];
-    uint64_t touched[4] = {};  // cells reached through at() since the last summarize()
+    uint64_t touched[4] = {};  // cells reached through at() since they were last summarised
     int32_t tx = 0, ty = 0;    // tile coordinates
     bool stale = false;        // listed in stale_
   };
-  /// A tile's summary bits, one per cell (local index), as summarize() last found the cell.
+  /// A tile's summary bits, one per cell (local index), as the last summary found the cell.
   /// Kept apart from the tiles, in one array laid out as tiles_: a reader gets a cell's bits with
   /// one load, without first loading its tile's pointer.
   struct alignas(64) TileSummary {
