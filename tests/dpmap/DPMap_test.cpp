@@ -11,6 +11,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -594,6 +595,68 @@ TEST(DPMap, TreeAndEntryCountsStayBoundedOver10000Steps) {
   }
   EXPECT_GT(max_entries, 0u);
   EXPECT_LE(m.cells().tileCount(), 1u);  // the 10 x 10 region lies in one 16 x 16 tile
+}
+
+// Every node's cell list names exactly the cells where it has an entry, and the prune's
+// compaction (spread over the pool's threads when there is one) leaves no list mostly repeats:
+// the same lists, item for item, on one thread and on two.
+std::vector<std::vector<CellIndex>> checkedCellLists(std::size_t threads) {
+  const std::size_t P = 40;
+  const int side = 16;
+  Rng rng(11);
+  ThreadPool pool(threads);
+  DPMap<BinaryCell> m;
+  if (threads > 1) m.setThreadPool(&pool);
+  const NodeId root = m.tree().addRoot({0, 0, 0});
+  std::vector<NodeId> leaves;
+  for (std::size_t i = 0; i < P; ++i) leaves.push_back(m.tree().addChild(root, {0, 0, 0}, 0, 0));
+  m.prune({root}, leaves);
+  for (int g = 1; g <= 120; ++g) {
+    // Every other step onto half the particles: chains of merges, whose entries meet in the
+    // cells both wrote (repeats in the survivor's list), and many lists to compact at once.
+    const std::size_t few = (g % 2) ? P / 2 : P;
+    std::vector<NodeId> next(P);
+    for (std::size_t i = 0; i < P; ++i) {
+      next[i] = m.tree().addChild(leaves[rng() % few], {0, 0, 0}, 0, uint64_t(g));
+      for (int k = 0; k < 60; ++k)
+        m.write(next[i], {static_cast<int32_t>(rng() % side), static_cast<int32_t>(rng() % side)})
+            .state = BinaryCell::kOccupied;
+    }
+    const auto old = leaves;
+    leaves = next;
+    m.prune(old, leaves);
+    std::map<NodeId, std::set<std::pair<int32_t, int32_t>>> held;
+    m.cells().forEachCell([&](CellIndex c, const auto& slot) {
+      for (const auto& e : slot.entries) held[e.node].insert({c.x, c.y});
+    });
+    for (NodeId id = 0; id < m.tree().capacity(); ++id) {
+      if (!m.tree().valid(id)) continue;
+      const auto& list = m.tree().node(id).cells;
+      std::set<std::pair<int32_t, int32_t>> listed;
+      for (CellIndex c : list) listed.insert({c.x, c.y});
+      EXPECT_EQ(listed, held[id]) << "node " << id << ", step " << g;
+      const std::size_t repeats = list.size() - listed.size();
+      EXPECT_TRUE(repeats < 16 || 2 * repeats < list.size())
+          << "node " << id << " lists " << list.size() << " cells, " << repeats
+          << " of them twice, step " << g;
+    }
+    if (::testing::Test::HasFailure()) return {};
+  }
+  std::vector<std::vector<CellIndex>> lists;
+  for (NodeId id = 0; id < m.tree().capacity(); ++id)
+    lists.push_back(m.tree().valid(id) ? m.tree().node(id).cells : std::vector<CellIndex>{});
+  return lists;
+}
+
+TEST(DPMap, CellListsNameTheNodesEntriesOnAnyNumberOfThreads) {
+  const auto one = checkedCellLists(1);
+  const auto two = checkedCellLists(2);
+  ASSERT_EQ(one.size(), two.size());
+  for (std::size_t id = 0; id < one.size(); ++id) {
+    ASSERT_EQ(one[id].size(), two[id].size()) << "node " << id;
+    for (std::size_t k = 0; k < one[id].size(); ++k)
+      ASSERT_TRUE(one[id][k].x == two[id][k].x && one[id][k].y == two[id][k].y) << "node " << id;
+  }
 }
 
 TEST(DPMap, PrunedCellsGiveBackTheirRoom) {
