@@ -136,66 +136,103 @@ void BM_SonarStepAfter(benchmark::State& s) {
 }
 
 // Near the limit: a DP-map read against a read of a plain per-particle occupancy array, with
-// the same access pattern (every particle reads the 16 x 11 cells of its sonar windows).
-// P = 200 particles after 300 steps on a 2 m circle at 1 cm cells; the plain arrays are the
-// particles' maps materialised over the written area (one byte per cell per particle).
+// the same access pattern (every particle reads the 16 x 11 cells of its sonar windows). The
+// plain arrays are the particles' maps materialised (one byte per cell per particle).
+// Both drive a 2 m circle at 1 cm cells, resampling when the ESS falls below P/2:
+//  - "thin": P = 200 after 300 steps. The particles share most of their ancestry: the cells read
+//    hold about 1.4 entries (a third none), and the DP map fits in the cache. Plain arrays over
+//    the whole written area (230 MB in all).
+//  - "crowded": P = 2,000 after 60 steps. The cells read hold about 15 entries, nearly all of
+//    other particles' lines (the 10,000-particle sonar run: 124 on average, 98 % of the reads
+//    finding none of their own). Plain arrays over the area the windows cover (250 MB).
+// Counters: entries_per_read (entries in the cells read, on average) and found (the share of
+// reads that find a value) say which of the two a number is for.
 struct ReadFixture {
-  static constexpr std::size_t kParticles = 200;
   std::unique_ptr<ParticleFilter<BinaryCell>> pf;
   std::vector<std::vector<CellIndex>> pattern;  // per particle
   int32_t x0 = 0, y0 = 0, w = 0, h = 0;
   std::vector<std::vector<uint8_t>> plain;  // per particle: 0 unknown, 1 free, 2 occupied
+  double entries_per_read = 0, found = 0;
 
-  ReadFixture() {
+  ReadFixture(std::size_t particles, int steps, bool whole_area) {
     FilterOptions opt;
-    opt.particles = kParticles;
+    opt.particles = particles;
     opt.resampling = ResamplingScheme::kSystematic;
     pf = std::make_unique<ParticleFilter<BinaryCell>>(opt, Pose2{0, 0, 0});
     BenchMotion motion;
     SonarLike sensor;
     Rng rng(7);
     const Pose2 u{0.05, 0, 0.05 / 2.0};  // 2 m radius circle
-    for (int i = 0; i < 300; ++i) pf->processStep(u, motion, sensor, rng);
+    for (int i = 0; i < steps; ++i) pf->processStep(u, motion, sensor, rng);
     pf->map().prepareReads();
     const auto& cells = pf->map().cells();
-    x0 = cells.minX();
-    y0 = cells.minY();
-    w = cells.maxX() - x0;
-    h = cells.maxY() - y0;
+    int32_t x1 = INT32_MIN, y1 = INT32_MIN;
+    x0 = y0 = INT32_MAX;
     for (const Particle& p : pf->particles()) {
       std::vector<CellIndex> pat;
       for (int s = 0; s < 16; ++s) {
         const double a = p.pose.theta_rad + s * (M_PI / 8), ca = std::cos(a), sa = std::sin(a);
         for (int k = -5; k <= 5; ++k) {
           const double r = 1.5 + k * kGrid.resolution();
-          pat.push_back(kGrid.cellOf(p.pose.x_m + r * ca, p.pose.y_m + r * sa));
+          const CellIndex c = kGrid.cellOf(p.pose.x_m + r * ca, p.pose.y_m + r * sa);
+          pat.push_back(c);
+          x0 = std::min(x0, c.x);
+          y0 = std::min(y0, c.y);
+          x1 = std::max(x1, c.x + 1);
+          y1 = std::max(y1, c.y + 1);
+          const auto* slot = cells.find(c);
+          entries_per_read += slot ? static_cast<double>(slot->entries.size()) : 0.0;
+          found += pf->map().read(p.node, c) != nullptr;
         }
       }
       pattern.push_back(std::move(pat));
+    }
+    const double reads = static_cast<double>(particles) * 16 * 11;
+    entries_per_read /= reads;
+    found /= reads;
+    if (whole_area) {
+      x0 = cells.minX();
+      y0 = cells.minY();
+      x1 = cells.maxX();
+      y1 = cells.maxY();
+    }
+    w = x1 - x0;
+    h = y1 - y0;
+    for (const Particle& p : pf->particles()) {
       std::vector<uint8_t> grid(static_cast<std::size_t>(w) * h, 0);
-      cells.forEachCell([&](CellIndex c, const auto&) {
-        const BinaryCell* v = pf->map().read(p.node, c);
-        if (v) grid[static_cast<std::size_t>(c.y - y0) * w + (c.x - x0)] = v->occupied() ? 2 : 1;
-      });
+      for (int32_t y = y0; y < y1; ++y)
+        for (int32_t x = x0; x < x1; ++x)
+          if (const BinaryCell* v = pf->map().read(p.node, {x, y}))
+            grid[static_cast<std::size_t>(y - y0) * w + (x - x0)] = v->occupied() ? 2 : 1;
       plain.push_back(std::move(grid));
     }
   }
-  static ReadFixture& get() {
-    static ReadFixture f;
-    return f;
+  static ReadFixture& get(bool crowded) {
+    static ReadFixture thin(200, 300, true);
+    if (!crowded) return thin;
+    static ReadFixture many(2000, 60, false);
+    return many;
   }
 };
 
-// The read benchmarks' counters: reads per second, ns per read, bytes of map per particle.
-void reportReads(benchmark::State& state, std::size_t reads, double bytes_per_particle) {
+// The read benchmarks' counters: reads per second, ns per read, bytes of map per particle, and
+// what the cells read hold.
+void reportReads(benchmark::State& state, const ReadFixture& f, std::size_t reads,
+                 double bytes_per_particle) {
   state.SetItemsProcessed(static_cast<int64_t>(reads));
   state.counters["ns_per_read"] = benchmark::Counter(
       static_cast<double>(reads), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["bytes_per_particle"] = bytes_per_particle;
+  state.counters["entries_per_read"] = f.entries_per_read;
+  state.counters["found"] = f.found;
+}
+double dpBytesPerParticle(const ReadFixture& f) {
+  return static_cast<double>(f.pf->map().memoryBytes()) / static_cast<double>(f.pattern.size());
 }
 
+// state.range(0): 0 thin, 1 crowded.
 void BM_ReadDpMap(benchmark::State& state) {
-  ReadFixture& f = ReadFixture::get();
+  ReadFixture& f = ReadFixture::get(state.range(0) != 0);
   const auto& map = f.pf->map();
   std::size_t reads = 0;
   for (auto _ : state) {
@@ -210,13 +247,12 @@ void BM_ReadDpMap(benchmark::State& state) {
     }
     benchmark::DoNotOptimize(occupied);
   }
-  reportReads(state, reads,
-              static_cast<double>(map.memoryBytes()) / static_cast<double>(f.pattern.size()));
+  reportReads(state, f, reads, dpBytesPerParticle(f));
 }
 
 // The same reads as the sensor models make them: each particle's 176 cells in one readMany.
 void BM_ReadDpMapBatched(benchmark::State& state) {
-  ReadFixture& f = ReadFixture::get();
+  ReadFixture& f = ReadFixture::get(state.range(0) != 0);
   const auto& map = f.pf->map();
   std::size_t reads = 0;
   std::vector<const BinaryCell*> values;
@@ -231,13 +267,12 @@ void BM_ReadDpMapBatched(benchmark::State& state) {
     }
     benchmark::DoNotOptimize(occupied);
   }
-  reportReads(state, reads,
-              static_cast<double>(map.memoryBytes()) / static_cast<double>(f.pattern.size()));
+  reportReads(state, f, reads, dpBytesPerParticle(f));
 }
 
 // As the sensor models read since 2026-12-18 (tenth session): copies, MapView::readValues.
 void BM_ReadDpMapValues(benchmark::State& state) {
-  ReadFixture& f = ReadFixture::get();
+  ReadFixture& f = ReadFixture::get(state.range(0) != 0);
   const auto& map = f.pf->map();
   std::size_t reads = 0;
   std::vector<BinaryCell> values;
@@ -256,12 +291,11 @@ void BM_ReadDpMapValues(benchmark::State& state) {
     }
     benchmark::DoNotOptimize(occupied);
   }
-  reportReads(state, reads,
-              static_cast<double>(map.memoryBytes()) / static_cast<double>(f.pattern.size()));
+  reportReads(state, f, reads, dpBytesPerParticle(f));
 }
 
 void BM_ReadPlainArray(benchmark::State& state) {
-  ReadFixture& f = ReadFixture::get();
+  ReadFixture& f = ReadFixture::get(state.range(0) != 0);
   std::size_t reads = 0;
   for (auto _ : state) {
     int occupied = 0;
@@ -276,7 +310,7 @@ void BM_ReadPlainArray(benchmark::State& state) {
     }
     benchmark::DoNotOptimize(occupied);
   }
-  reportReads(state, reads, static_cast<double>(f.w) * f.h);
+  reportReads(state, f, reads, static_cast<double>(f.w) * f.h);
 }
 
 }  // namespace
@@ -291,9 +325,11 @@ BENCHMARK(BM_SonarStepAfter)
     ->Iterations(200)
     ->Unit(benchmark::kMillisecond);
 
-BENCHMARK(BM_ReadDpMap)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_ReadDpMapBatched)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_ReadDpMapValues)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_ReadPlainArray)->Unit(benchmark::kMicrosecond);
+// Arg 0: the thin fixture, 1: the crowded one (see ReadFixture). The two kinds alternate, so
+// that a run of one binary compares each DP read with the plain array's of the same moment.
+BENCHMARK(BM_ReadDpMap)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ReadPlainArray)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ReadDpMapBatched)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ReadDpMapValues)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();
