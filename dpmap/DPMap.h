@@ -437,7 +437,7 @@ class DPMap final : private PruneListener {
       lane.created.assign(nodes.size(), 0);
       std::size_t lane_tile = SIZE_MAX;
       CellIndex lane_cell{};
-      const auto transparent = [this](const Slot& s) { return transparentToAll(s); };
+      const auto transparent = transparentPredicate();
       // kBatch ops at a time: first the searches each will need (for its own entry or its
       // parent's value), interleaved; then the ops in order. Appends leave the sorted heads,
       // and so the searches' answers, as they were.
@@ -892,7 +892,7 @@ class DPMap final : private PruneListener {
   /// root's). Readers use the summary only while it is fresh (nothing reached through grid_.at()
   /// since).
   void summarizeCells() const {
-    const auto transparent = [this](const Slot& s) { return transparentToAll(s); };
+    const auto transparent = transparentPredicate();
     // Tiles split in contiguous runs over the pool's threads (a tile's bits are its own).
     const std::size_t n = grid_.staleTiles();
     const std::size_t lanes = (pool_ && n >= 64) ? pool_->threads() : 1;
@@ -900,6 +900,10 @@ class DPMap final : private PruneListener {
       grid_.summarizeTiles(n * k / lanes, n * (k + 1) / lanes, transparent);
     });
     grid_.endSummary();
+  }
+  /// transparentToAll as the predicate ObservationMap's summary takes.
+  auto transparentPredicate() const {
+    return [this](const Slot& s) { return transparentToAll(s); };
   }
   bool transparentToAll(const Slot& s) const {
     // The root's entry, if any, heads the sorted entries (pre-order 0 in every index) or is in
