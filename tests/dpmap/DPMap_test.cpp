@@ -563,6 +563,23 @@ TEST(DPMap, AppliedDeltasMustBelongToTheirNode) {
   EXPECT_THROW(m.applyDeltas({b}, one), InvalidArgument);
 }
 
+// One step of a random filter over binary cells: each particle gets a child of one of the
+// first `parents` leaves (at random), which marks `writes` random cells of the side x side
+// square occupied; then the prune.
+void randomStep(DPMap<BinaryCell>& m, std::vector<NodeId>& leaves, std::size_t parents, int writes,
+                int side, Rng& rng, int g) {
+  std::vector<NodeId> next(leaves.size());
+  for (std::size_t i = 0; i < leaves.size(); ++i) {
+    next[i] = m.tree().addChild(leaves[rng() % parents], {0, 0, 0}, 0, uint64_t(g));
+    for (int k = 0; k < writes; ++k)
+      m.write(next[i], {static_cast<int32_t>(rng() % side), static_cast<int32_t>(rng() % side)})
+          .state = BinaryCell::kOccupied;
+  }
+  const auto old = leaves;
+  leaves = next;
+  m.prune(old, leaves);
+}
+
 TEST(DPMap, TreeAndEntryCountsStayBoundedOver10000Steps) {
   // With writes confined to M cells, a minimal tree has at most 2P-1 nodes and so at most
   // (2P-1) * M entries, whatever the number of steps.
@@ -576,16 +593,7 @@ TEST(DPMap, TreeAndEntryCountsStayBoundedOver10000Steps) {
   m.prune({root}, leaves);
   std::size_t max_entries = 0;
   for (int g = 1; g <= 10000; ++g) {
-    std::vector<NodeId> next(P);
-    for (std::size_t i = 0; i < P; ++i) {
-      next[i] = m.tree().addChild(leaves[rng() % P], {0, 0, 0}, 0, uint64_t(g));
-      for (int k = 0; k < 16; ++k)
-        m.write(next[i], {static_cast<int32_t>(rng() % side), static_cast<int32_t>(rng() % side)})
-            .state = BinaryCell::kOccupied;
-    }
-    const auto old = leaves;
-    leaves = next;
-    m.prune(old, leaves);
+    randomStep(m, leaves, P, 16, side, rng, g);
     ASSERT_LE(m.tree().size(), 2 * P - 1) << "step " << g;
     ASSERT_LE(m.entryCount(), (2 * P - 1) * side * side) << "step " << g;
     if (g % 1000 == 0) {
@@ -614,17 +622,7 @@ std::vector<std::vector<CellIndex>> checkedCellLists(std::size_t threads) {
   for (int g = 1; g <= 120; ++g) {
     // Every other step onto half the particles: chains of merges, whose entries meet in the
     // cells both wrote (repeats in the survivor's list), and many lists to compact at once.
-    const std::size_t few = (g % 2) ? P / 2 : P;
-    std::vector<NodeId> next(P);
-    for (std::size_t i = 0; i < P; ++i) {
-      next[i] = m.tree().addChild(leaves[rng() % few], {0, 0, 0}, 0, uint64_t(g));
-      for (int k = 0; k < 60; ++k)
-        m.write(next[i], {static_cast<int32_t>(rng() % side), static_cast<int32_t>(rng() % side)})
-            .state = BinaryCell::kOccupied;
-    }
-    const auto old = leaves;
-    leaves = next;
-    m.prune(old, leaves);
+    randomStep(m, leaves, (g % 2) ? P / 2 : P, 60, side, rng, g);
     std::map<NodeId, std::set<std::pair<int32_t, int32_t>>> held;
     m.cells().forEachCell([&](CellIndex c, const auto& slot) {
       for (const auto& e : slot.entries) held[e.node].insert({c.x, c.y});
