@@ -1098,39 +1098,19 @@ class DPMap final : private PruneListener {
   }
 
   /// Cell lists are allowed repeats (merges append without searching); a list that became
-  /// mostly repeats is sorted and made unique, so lists stay O(cells the node holds). Each list
-  /// is its own: with a pool, runs of the lists to compact (near equal numbers of cells) go to
-  /// its threads.
+  /// mostly repeats is sorted and made unique, so lists stay O(cells the node holds).
   void compactCellLists() {
-    compact_.clear();
-    std::size_t total = 0;
     for (NodeId id = 0; id < tree_.capacity(); ++id) {
       if (!tree_.valid(id)) continue;
-      const AncestryNode& n = tree_.node(id);
-      if (n.repeated_cells < 16 || 2 * n.repeated_cells < n.cells.size()) continue;
-      compact_.push_back(id);
-      total += n.cells.size();
-    }
-    const auto compact = [this](NodeId id) {
       AncestryNode& n = tree_.node(id);
+      if (n.repeated_cells < 16 || 2 * n.repeated_cells < n.cells.size()) continue;
       std::sort(n.cells.begin(), n.cells.end(),
                 [](CellIndex a, CellIndex b) { return a.y != b.y ? a.y < b.y : a.x < b.x; });
       n.cells.erase(std::unique(n.cells.begin(), n.cells.end(),
                                 [](CellIndex a, CellIndex b) { return a.x == b.x && a.y == b.y; }),
                     n.cells.end());
       n.repeated_cells = 0;
-    };
-    const std::size_t lanes = (pool_ && total >= 1024) ? pool_->threads() : 1;
-    // Lane k takes the lists from compact_cut_[k] on, cut where the cells seen reach k/lanes.
-    compact_cut_.assign(lanes + 1, compact_.size());
-    compact_cut_[0] = 0;
-    for (std::size_t i = 0, k = 1, seen = 0; i < compact_.size() && k < lanes; ++i) {
-      seen += tree_.node(compact_[i]).cells.size();
-      while (k < lanes && seen * lanes >= total * k) compact_cut_[k++] = i + 1;
     }
-    forLanes(pool_, lanes, [&](std::size_t k) {
-      for (std::size_t i = compact_cut_[k]; i < compact_cut_[k + 1]; ++i) compact(compact_[i]);
-    });
   }
 
   void onDelete(NodeId node, const std::vector<CellIndex>& cells) override {
@@ -1185,9 +1165,7 @@ class DPMap final : private PruneListener {
     uint32_t depth_key = 0;  ///< its pre-order before the prune: the deeper node wins a collision
                              ///< (0 for a node without entries)
   };
-  std::vector<Fate> fate_;                // by node id, for applyPrune
-  std::vector<NodeId> compact_;           // compactCellLists: the nodes whose lists it compacts
-  std::vector<std::size_t> compact_cut_;  // ... lane k takes compact_[cut[k], cut[k+1])
+  std::vector<Fate> fate_;  // by node id, for applyPrune
   uint32_t prune_stamp_ = 0;
 };
 

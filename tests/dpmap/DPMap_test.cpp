@@ -606,8 +606,8 @@ TEST(DPMap, TreeAndEntryCountsStayBoundedOver10000Steps) {
 }
 
 // Every node's cell list names exactly the cells where it has an entry, and the prune's
-// compaction (spread over the pool's threads when there is one) leaves no list mostly repeats:
-// the same lists, item for item, on one thread and on two.
+// compaction leaves no list mostly repeats: the same lists, item for item, on one thread and on
+// two (where the prune's per-cell work is spread over the pool).
 std::vector<std::vector<CellIndex>> checkedCellLists(std::size_t threads) {
   const std::size_t P = 40;
   const int side = 16;
