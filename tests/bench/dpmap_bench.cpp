@@ -144,7 +144,7 @@ void BM_SonarStepAfter(benchmark::State& s) {
 //    the whole written area (230 MB in all).
 //  - "crowded": P = 2,000 after 60 steps. The cells read hold about 15 entries, nearly all of
 //    other particles' lines (the 10,000-particle sonar run: 124 on average, 98 % of the reads
-//    finding none of their own). Plain arrays over the area the windows cover (250 MB).
+//    finding none of their own). Plain arrays over the area the windows cover (247 MB).
 // Counters: entries_per_read (entries in the cells read, on average) and found (the share of
 // reads that find a value) say which of the two a number is for.
 struct ReadFixture {
@@ -199,11 +199,13 @@ struct ReadFixture {
     w = x1 - x0;
     h = y1 - y0;
     for (const Particle& p : pf->particles()) {
+      // Only cells with entries can be known; the others stay 0 (unknown).
       std::vector<uint8_t> grid(static_cast<std::size_t>(w) * h, 0);
-      for (int32_t y = y0; y < y1; ++y)
-        for (int32_t x = x0; x < x1; ++x)
-          if (const BinaryCell* v = pf->map().read(p.node, {x, y}))
-            grid[static_cast<std::size_t>(y - y0) * w + (x - x0)] = v->occupied() ? 2 : 1;
+      cells.forEachCell([&](CellIndex c, const auto&) {
+        if (c.x < x0 || c.y < y0 || c.x >= x1 || c.y >= y1) return;
+        if (const BinaryCell* v = pf->map().read(p.node, c))
+          grid[static_cast<std::size_t>(c.y - y0) * w + (c.x - x0)] = v->occupied() ? 2 : 1;
+      });
       plain.push_back(std::move(grid));
     }
   }
