@@ -621,7 +621,7 @@ std::vector<std::vector<CellIndex>> checkedCellLists(std::size_t threads) {
   m.prune({root}, leaves);
   for (int g = 1; g <= 120; ++g) {
     // Every other step onto half the particles: chains of merges, whose entries meet in the
-    // cells both wrote (repeats in the survivor's list), and many lists to compact at once.
+    // cells both wrote (repeats in the survivor's list, and lists to compact).
     randomStep(m, leaves, (g % 2) ? P / 2 : P, 60, side, rng, g);
     std::map<NodeId, std::set<std::pair<int32_t, int32_t>>> held;
     m.cells().forEachCell([&](CellIndex c, const auto& slot) {
