@@ -95,6 +95,7 @@ std::string num(double v, const char* f = "%.3f") {
 struct MethodResult {
   std::string key, name;
   ChildResult child;
+  double idle_rss_mb = 0;  // its program's peak doing nothing (`--help`): the shared libraries
   Json summary;
   RunMetrics metrics;
   std::vector<StampedPose> traj;
@@ -150,6 +151,8 @@ int compareCommand(const Args& args) {
     results[1].key = "rbpf";
     results[1].name = "MRPT RBPF";
     results[1].config_in = c.rbpf_ini;
+    results[0].idle_rss_mb = idle.max_rss_mb;
+    results[1].idle_rss_mb = idle_rbpf.max_rss_mb;
     for (auto& m : results) {
       const std::string dir = (fs::path(work) / m.key).string();
       ensureDirectory(dir);
@@ -338,6 +341,9 @@ int compareCommand(const Args& args) {
         "peak resident memory [MiB] (rusage ru_maxrss)",
         [](const MethodResult& m) { return num(m.child.max_rss_mb, "%.1f"); }, "");
     add3(
+        "peak resident memory above its program's idle peak [MiB]",
+        [](const MethodResult& m) { return num(m.child.max_rss_mb - m.idle_rss_mb, "%.1f"); }, "");
+    add3(
         "peak resident memory [MiB] (child's VmHWM)",
         [](const MethodResult& m) { return num(summaryNumber(m.summary, "peak_rss_mb"), "%.1f"); },
         "");
@@ -399,7 +405,9 @@ int compareCommand(const Args& args) {
             " MiB here (shared libraries: MRPT, OpenCV, OctoMap), a floor included in DP-SLAM's "
             "peak; MRPT's RBPF runs in the helper program `dpslam-rbpf` (which `dpslam rbpf` "
             "executes), whose idle peak, with mrpt-slam's libraries, is " +
-            num(idle_rbpf.max_rss_mb, "%.1f") + " MiB.",
+            num(idle_rbpf.max_rss_mb, "%.1f") +
+            " MiB. \"Above its program's idle peak\" subtracts that floor: what the method's "
+            "own data took.",
         "Process wall time includes reading the log and writing the outputs; filter wall time "
         "and time per step are measured inside the child around the filter loop.",
         "DP-SLAM: the whole map of every particle, stored through the ancestry tree; MRPT RBPF: "
@@ -432,6 +440,7 @@ int compareCommand(const Args& args) {
       mj.set("process_wall_s", m.child.wall_s)
           .set("cpu_s", m.child.cpu_s())
           .set("rusage_max_rss_mb", m.child.max_rss_mb)
+          .set("rss_above_idle_mb", m.child.max_rss_mb - m.idle_rss_mb)
           .set("summary", m.summary);
       cj.set(m.key, mj);
     }
@@ -451,12 +460,13 @@ int compareCommand(const Args& args) {
     if (ec) throw UserError(final_path.string() + ": cannot rename " + work + ": " + ec.message());
     removeTree(old);
 
-    std::printf("%-10s %14s %14s %10s %10s %10s\n", "method", gt_kind.c_str(), "final err [m]",
-                "wall [s]", "cpu [s]", "peak [MiB]");
+    std::printf("%-10s %14s %14s %10s %10s %10s %12s\n", "method", gt_kind.c_str(), "final err [m]",
+                "wall [s]", "cpu [s]", "peak [MiB]", "above idle");
     for (const auto& m : results)
-      std::printf("%-10s %14s %14s %10.2f %10.2f %10.1f\n", m.key.c_str(),
+      std::printf("%-10s %14s %14s %10.2f %10.2f %10.1f %12.1f\n", m.key.c_str(),
                   num(m.metrics.primaryError()).c_str(), num(m.metrics.final_error_m).c_str(),
-                  m.child.wall_s, m.child.cpu_s(), m.child.max_rss_mb);
+                  m.child.wall_s, m.child.cpu_s(), m.child.max_rss_mb,
+                  m.child.max_rss_mb - m.idle_rss_mb);
     std::printf("%-10s %14s %14s\n", "odometry", num(odom_m.primaryError()).c_str(),
                 num(odom_m.final_error_m).c_str());
     std::fprintf(stderr, "dpslam compare: report in %s/report.html\n", final_path.c_str());

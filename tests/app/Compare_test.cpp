@@ -173,6 +173,10 @@ TEST(Compare, RunsBothMethodsAndReportsWhatAnIndependentEvaluationFinds) {
               0.9 * jnum(j, std::string(m) == "dpslam" ? "idle_process_max_rss_mb"
                                                        : "idle_rbpf_process_max_rss_mb"));
     EXPECT_GT(jnum(j, std::string(m) + ".rusage_max_rss_mb"), 20);
+    EXPECT_DOUBLE_EQ(jnum(j, std::string(m) + ".rss_above_idle_mb"),
+                     jnum(j, std::string(m) + ".rusage_max_rss_mb") -
+                         jnum(j, std::string(m) == "dpslam" ? "idle_process_max_rss_mb"
+                                                            : "idle_rbpf_process_max_rss_mb"));
     EXPECT_NEAR(jnum(j, std::string(m) + ".summary.peak_rss_mb"),
                 jnum(j, std::string(m) + ".rusage_max_rss_mb"),
                 0.5 * jnum(j, std::string(m) + ".rusage_max_rss_mb"));
@@ -193,6 +197,8 @@ TEST(Compare, RunsBothMethodsAndReportsWhatAnIndependentEvaluationFinds) {
   EXPECT_NE(md.find("![maps of both methods over the ground truth](maps.png)"), std::string::npos);
   EXPECT_NE(md.find("[MappingApplication]"), std::string::npos);  // the configs used
   EXPECT_NE(md.find("wait4"), std::string::npos);
+  EXPECT_NE(md.find("| peak resident memory above its program's idle peak [MiB] |"),
+            std::string::npos);
   const std::string html = slurp(out / "report.html");
   EXPECT_NE(html.find("<img src=\"error_over_time.png\""), std::string::npos);
   EXPECT_NE(html.find("<table>"), std::string::npos);
