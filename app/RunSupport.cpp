@@ -101,6 +101,8 @@ RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
   s.filter.resample_ess_fraction = cfg.getDouble("filter", "resample_ess_fraction", 0.5, 0, 1);
   s.filter.threads = static_cast<std::size_t>(cfg.getInt("filter", "threads", 0, 0, 1024));
   s.filter.likelihood_power = cfg.getDouble("filter", "likelihood_power", 1, 0.001, 1);
+  s.filter.write_batch_deltas =
+      static_cast<std::size_t>(cfg.getInt("filter", "write_batch_deltas", 1L << 18, 0, 1L << 40));
   s.filter.prescore_keep = static_cast<std::size_t>(cfg.getInt(
       "filter", "prescore_keep", 0, 0, static_cast<long>(s.filter.proposals_per_particle)));
   s.filter.prescore_per_particle = cfg.getBool("filter", "prescore_per_particle", false);

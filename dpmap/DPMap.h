@@ -302,6 +302,13 @@ class DPMap final : private PruneListener {
   void applyDeltas(const std::vector<NodeId>& nodes,
                    const std::vector<std::vector<DeltaOp<Cell>>>& ops, ThreadPool* pool = nullptr) {
     if (nodes.size() != ops.size()) throw InvalidArgument("DPMap::applyDeltas: sizes differ");
+    applyDeltas(nodes.data(), ops.data(), nodes.size(), pool);
+  }
+  /// The same for nodes[0, count) and ops[0, count). Applying the nodes in runs, one call per
+  /// run in order, gives the same map as one call (a node's deltas meet only its own entries
+  /// and its parent's, which no node written here is).
+  void applyDeltas(const NodeId* nodes, const std::vector<DeltaOp<Cell>>* ops, std::size_t count,
+                   ThreadPool* pool = nullptr) {
     ++write_epoch_;
     writer_ = kNoNode;
     std::size_t n_ops = 0;
@@ -310,7 +317,7 @@ class DPMap final : private PruneListener {
       std::fill(listed_.begin(), listed_.end(), 0);
       listed_stamp_ = 1;
     }
-    for (std::size_t i = 0; i < nodes.size(); ++i) {
+    for (std::size_t i = 0; i < count; ++i) {
       if (!tree_.valid(nodes[i]) || listed_[nodes[i]] == listed_stamp_)
         throw InvalidArgument("DPMap::applyDeltas: nodes must be distinct, valid nodes");
       listed_[nodes[i]] = listed_stamp_;
@@ -318,8 +325,8 @@ class DPMap final : private PruneListener {
     }
     // No node reads through another's entries while they change: a node's children, if any,
     // are leaves without entries that are not written here (the filter's copies).
-    for (NodeId id : nodes)
-      for (NodeId ch : tree_.node(id).children) {
+    for (std::size_t i = 0; i < count; ++i)
+      for (NodeId ch : tree_.node(nodes[i]).children) {
         const AncestryNode& c = tree_.node(ch);
         if (!c.children.empty() || !c.cells.empty() || listed_[ch] == listed_stamp_)
           throw InvalidArgument(
@@ -331,9 +338,9 @@ class DPMap final : private PruneListener {
     if (lanes_.size() < n_lanes) lanes_.resize(n_lanes);
     // Lane k takes nodes [node_cut_[k], node_cut_[k+1]) (near equal numbers of ops) to check
     // their ops and find the tiles they fall in, and below to sort them.
-    node_cut_.assign(n_lanes + 1, nodes.size());
+    node_cut_.assign(n_lanes + 1, count);
     node_cut_[0] = 0;
-    for (std::size_t i = 0, k = 1, seen = 0; i < nodes.size() && k < n_lanes; ++i) {
+    for (std::size_t i = 0, k = 1, seen = 0; i < count && k < n_lanes; ++i) {
       seen += ops[i].size();
       while (k < n_lanes && seen * n_lanes >= n_ops * k) node_cut_[k++] = i + 1;
     }
@@ -360,12 +367,12 @@ class DPMap final : private PruneListener {
       tx1 = std::max<int64_t>(tx1, lanes_[k].box[2]);
       ty1 = std::max<int64_t>(ty1, lanes_[k].box[3]);
     }
-    leaf_.resize(nodes.size());
+    leaf_.resize(count);
     // Searches can be done ahead (in batches) when every node and parent is in a fresh index,
     // as in the filter; the key is what applyOne looks up: a merged node's own pre-order, a
     // new node's parent's (the value it inherits).
     bool batched = indexFresh();
-    for (std::size_t i = 0; i < nodes.size(); ++i) {
+    for (std::size_t i = 0; i < count; ++i) {
       const AncestryNode& n = tree_.node(nodes[i]);
       const bool indexed = indexFresh() && isIndexed(nodes[i]);
       const bool merged = !n.cells.empty();
@@ -378,7 +385,7 @@ class DPMap final : private PruneListener {
     if (w * h > (int64_t{1} << 22)) {  // scattered beyond any scan: node by node, one thread
       Lane& lane = lanes_[0];
       lane.begin();
-      for (std::size_t i = 0; i < nodes.size(); ++i)
+      for (std::size_t i = 0; i < count; ++i)
         for (const auto& op : ops[i])
           if (applyOne(leaf_[i], op, grid_.at(op.cell), lane, false))
             tree_.node(nodes[i]).cells.push_back(op.cell);
@@ -434,7 +441,7 @@ class DPMap final : private PruneListener {
     const auto run = [&](std::size_t k) {
       Lane& lane = lanes_[k];
       lane.begin();
-      lane.created.assign(nodes.size(), 0);
+      lane.created.assign(count, 0);
       std::size_t lane_tile = SIZE_MAX;
       CellIndex lane_cell{};
       const auto transparent = transparentPredicate();
@@ -483,8 +490,8 @@ class DPMap final : private PruneListener {
     // the lane's next one goes). A new node's list is allocated once at its size (grown by
     // doubling, they held some 7 MB more on loop5); a merged node's list, which grows step
     // after step, still grows geometrically, or each step would copy it whole.
-    list_.resize(nodes.size());
-    for (std::size_t i = 0; i < nodes.size(); ++i) {
+    list_.resize(count);
+    for (std::size_t i = 0; i < count; ++i) {
       std::size_t created = 0;
       for (std::size_t k = 0; k < n_lanes; ++k) created += lanes_[k].created[i];
       if (created == 0) continue;

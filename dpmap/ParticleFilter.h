@@ -44,6 +44,11 @@ struct FilterOptions {
   /// a segment's 40 scans) are not independent; summed as if they were, they make the weights
   /// so peaked that resampling keeps too few hypotheses. 1 = the plain product.
   double likelihood_power = 1;
+  /// Sensor models that insert deltas (SensorModel::insertsDeltas) have each step's deltas
+  /// recorded and applied in batches of particles holding about this many deltas (0 = all
+  /// particles in one batch). Recorded deltas take 20-odd bytes each until applied, so the batch
+  /// bounds the memory they need at any particle count; the map is the same for any size.
+  std::size_t write_batch_deltas = std::size_t{1} << 18;
 
   void validate() const {
     if (particles == 0) throw InvalidArgument("filter: the number of particles must be >= 1");
@@ -72,6 +77,7 @@ struct StepStats {
   double best_log_likelihood = 0;
   std::size_t tree_nodes = 0;
   std::size_t map_entries = 0;
+  std::size_t write_batches = 0;  ///< batches the recorded deltas were applied in (0: none)
 };
 
 template <class Cell>
@@ -270,19 +276,37 @@ class ParticleFilter {
     st.prune_s = seconds(t3, t4);
 
     // 6. Update the map: each group's node takes z_t. Sensor models that insert deltas are
-    //    recorded in parallel and applied tile by tile.
+    //    recorded in parallel and applied tile by tile, in batches of groups.
     const std::size_t G = groups_.size();
     if (insert_deltas) {
-      ops_.resize(G);
-      pool_.parallelFor(G, [&](std::size_t b, std::size_t e) {
-        for (std::size_t g = b; g < e; ++g) {
-          const std::size_t j = groups_[g].proposal;
-          ops_[g].clear();
-          DeltaRecorder<Cell> rec(ops_[g], static_cast<uint32_t>(g));
-          insert(particles_[j / K].pose, proposals_[j], tags_[j], rec);
-        }
-      });
-      map_.applyDeltas(writers_, ops_, &pool_);
+      // Batches of about write_batch_deltas deltas, sized from the deltas per group seen so far
+      // (this step's, else the last step's; one group to start with, and all the rest once
+      // groups were seen that record none).
+      const std::size_t budget = opt_.write_batch_deltas;
+      std::size_t done = 0, deltas = 0, most = 0;
+      while (done < G) {
+        const std::size_t per = done ? (deltas + done - 1) / done : deltas_per_group_;
+        const std::size_t n =
+            budget == 0 ? G - done
+                        : std::clamp<std::size_t>(per ? budget / per : (done ? G : 1), 1, G - done);
+        if (ops_.size() < n) ops_.resize(n);
+        most = std::max(most, n);
+        pool_.parallelFor(n, [&](std::size_t b, std::size_t e) {
+          for (std::size_t i = b; i < e; ++i) {
+            const std::size_t j = groups_[done + i].proposal;
+            ops_[i].clear();
+            DeltaRecorder<Cell> rec(ops_[i], static_cast<uint32_t>(i));
+            insert(particles_[j / K].pose, proposals_[j], tags_[j], rec);
+          }
+        });
+        for (std::size_t i = 0; i < n; ++i) deltas += ops_[i].size();
+        map_.applyDeltas(writers_.data() + done, ops_.data(), n, &pool_);
+        done += n;
+        ++st.write_batches;
+      }
+      // The buffers this step did not use are freed (their capacity is the memory to bound).
+      ops_.resize(most);
+      if (G > 0) deltas_per_group_ = std::max<std::size_t>(1, (deltas + G - 1) / G);
     } else {
       for (std::size_t g = 0; g < G; ++g) {
         const std::size_t j = groups_[g].proposal;
@@ -427,7 +451,8 @@ class ParticleFilter {
   static constexpr uint32_t kNoGroup = UINT32_MAX;
   std::vector<uint32_t> group_of_;  // by proposal
   std::vector<Group> groups_;
-  std::vector<std::vector<DeltaOp<Cell>>> ops_;
+  std::vector<std::vector<DeltaOp<Cell>>> ops_;  // one batch's recorded deltas, by group
+  std::size_t deltas_per_group_ = 0;             // the last step's, rounded up (0: none yet)
   std::size_t best_ = 0;
   uint64_t generation_ = 0;
 };

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <utility>
@@ -192,6 +193,68 @@ TEST(ParticleFilter, RecordedDeltasWriteExactlyWhatDirectWritesDo) {
         ++compared;
       }
     }
+  });
+  EXPECT_GT(compared, 1000u);
+}
+
+// The recorded deltas applied in batches of particles (FilterOptions::write_batch_deltas)
+// give the same filter as one batch: poses, weights, and every particle's map bit for bit.
+// RaySensor records 270 deltas per particle: a budget of 1 or 270 makes one particle per
+// batch, 1000 three, 0 one batch.
+TEST(ParticleFilter, DeltasAppliedInBatchesWriteWhatOneBatchDoes) {
+  FilterOptions opt;
+  opt.particles = 40;
+  opt.threads = 2;
+  opt.write_batch_deltas = 0;
+  ParticleFilter<PenetrationCell> whole(opt, {0, 0, 0});
+  std::vector<std::unique_ptr<ParticleFilter<PenetrationCell>>> batched;
+  const std::vector<std::size_t> budgets = {1, 270, 1000, 5000};
+  for (std::size_t b : budgets) {
+    opt.write_batch_deltas = b;
+    opt.threads = b == 1000 ? 1 : 2;
+    batched.push_back(std::make_unique<ParticleFilter<PenetrationCell>>(opt, Pose2{0, 0, 0}));
+  }
+  NoisyOdometry motion(0.3);
+  Rng r0(5);
+  std::vector<Rng> rngs(budgets.size(), Rng(5));
+  // Batches of n groups after a first one of one group (no count seen yet) in the first step.
+  const auto expected = [](std::size_t groups, std::size_t n, bool first) {
+    return first ? 1 + (groups - 1 + n - 1) / n : (groups + n - 1) / n;
+  };
+  std::size_t most_groups = 0;
+  for (int t = 0; t < 30; ++t) {
+    const StepStats s0 = whole.processStep({0.1, 0, 0.05}, motion, RaySensor(true, t), r0);
+    ASSERT_EQ(s0.write_batches, 1u);
+    std::size_t groups = 0;  // the writing groups: one batch each under the budget of 1
+    for (std::size_t k = 0; k < budgets.size(); ++k) {
+      const StepStats s =
+          batched[k]->processStep({0.1, 0, 0.05}, motion, RaySensor(true, t), rngs[k]);
+      ASSERT_TRUE(samePoses(whole.particles(), batched[k]->particles()))
+          << "budget " << budgets[k] << ", step " << t;
+      ASSERT_EQ(whole.map().entryCount(), batched[k]->map().entryCount());
+      for (std::size_t i = 0; i < opt.particles; ++i)
+        ASSERT_EQ(whole.particles()[i].log_weight, batched[k]->particles()[i].log_weight);
+      if (k == 0) groups = s.write_batches;
+      const std::size_t n = std::max<std::size_t>(1, budgets[k] / 270);
+      EXPECT_EQ(s.write_batches, expected(groups, n, t == 0))
+          << "budget " << budgets[k] << ", step " << t;
+    }
+    most_groups = std::max(most_groups, groups);
+  }
+  EXPECT_GT(most_groups, 18u);  // every budget made several batches at some step
+  std::size_t compared = 0;
+  whole.map().cells().forEachCell([&](CellIndex c, const auto&) {
+    for (const auto& pf : batched)
+      for (std::size_t i = 0; i < opt.particles; ++i) {
+        const PenetrationCell* a = whole.map().read(whole.particles()[i].node, c);
+        const PenetrationCell* b = pf->map().read(pf->particles()[i].node, c);
+        ASSERT_EQ(a == nullptr, b == nullptr);
+        if (a) {
+          ASSERT_EQ(a->d_m, b->d_m);
+          ASSERT_EQ(a->h, b->h);
+          ++compared;
+        }
+      }
   });
   EXPECT_GT(compared, 1000u);
 }
