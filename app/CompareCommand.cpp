@@ -96,6 +96,7 @@ struct MethodResult {
   std::string key, name;
   ChildResult child;
   double idle_rss_mb = 0;  // its program's peak doing nothing (`--help`): the shared libraries
+  double rssAboveIdleMb() const { return child.max_rss_mb - idle_rss_mb; }
   Json summary;
   RunMetrics metrics;
   std::vector<StampedPose> traj;
@@ -342,7 +343,7 @@ int compareCommand(const Args& args) {
         [](const MethodResult& m) { return num(m.child.max_rss_mb, "%.1f"); }, "");
     add3(
         "peak resident memory above its program's idle peak [MiB]",
-        [](const MethodResult& m) { return num(m.child.max_rss_mb - m.idle_rss_mb, "%.1f"); }, "");
+        [](const MethodResult& m) { return num(m.rssAboveIdleMb(), "%.1f"); }, "");
     add3(
         "peak resident memory [MiB] (child's VmHWM)",
         [](const MethodResult& m) { return num(summaryNumber(m.summary, "peak_rss_mb"), "%.1f"); },
@@ -440,7 +441,7 @@ int compareCommand(const Args& args) {
       mj.set("process_wall_s", m.child.wall_s)
           .set("cpu_s", m.child.cpu_s())
           .set("rusage_max_rss_mb", m.child.max_rss_mb)
-          .set("rss_above_idle_mb", m.child.max_rss_mb - m.idle_rss_mb)
+          .set("rss_above_idle_mb", m.rssAboveIdleMb())
           .set("summary", m.summary);
       cj.set(m.key, mj);
     }
@@ -465,8 +466,7 @@ int compareCommand(const Args& args) {
     for (const auto& m : results)
       std::printf("%-10s %14s %14s %10.2f %10.2f %10.1f %12.1f\n", m.key.c_str(),
                   num(m.metrics.primaryError()).c_str(), num(m.metrics.final_error_m).c_str(),
-                  m.child.wall_s, m.child.cpu_s(), m.child.max_rss_mb,
-                  m.child.max_rss_mb - m.idle_rss_mb);
+                  m.child.wall_s, m.child.cpu_s(), m.child.max_rss_mb, m.rssAboveIdleMb());
     std::printf("%-10s %14s %14s\n", "odometry", num(odom_m.primaryError()).c_str(),
                 num(odom_m.final_error_m).c_str());
     std::fprintf(stderr, "dpslam compare: report in %s/report.html\n", final_path.c_str());

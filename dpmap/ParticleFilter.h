@@ -451,7 +451,7 @@ class ParticleFilter {
   static constexpr uint32_t kNoGroup = UINT32_MAX;
   std::vector<uint32_t> group_of_;  // by proposal
   std::vector<Group> groups_;
-  std::vector<std::vector<DeltaOp<Cell>>> ops_;  // one batch's recorded deltas, by group
+  std::vector<std::vector<DeltaOp<Cell>>> ops_;  // one batch's recorded deltas, by its groups
   std::size_t deltas_per_group_ = 0;             // the last step's, rounded up (0: none yet)
   std::size_t best_ = 0;
   uint64_t generation_ = 0;

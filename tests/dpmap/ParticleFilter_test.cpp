@@ -168,6 +168,26 @@ class RaySensor : public SensorModel<PenetrationCell> {
   int step_;
 };
 
+// Every particle's map in `a` and in `b`, cell by cell, bit for bit (not just close). Returns
+// the known cells compared.
+std::size_t expectSameMaps(const ParticleFilter<PenetrationCell>& a,
+                           const ParticleFilter<PenetrationCell>& b) {
+  std::size_t compared = 0;
+  a.map().cells().forEachCell([&](CellIndex c, const auto&) {
+    for (std::size_t i = 0; i < a.particles().size(); ++i) {
+      const PenetrationCell* va = a.map().read(a.particles()[i].node, c);
+      const PenetrationCell* vb = b.map().read(b.particles()[i].node, c);
+      ASSERT_EQ(va == nullptr, vb == nullptr);
+      if (va) {
+        ASSERT_EQ(va->d_m, vb->d_m);
+        ASSERT_EQ(va->h, vb->h);
+        ++compared;
+      }
+    }
+  });
+  return compared;
+}
+
 TEST(ParticleFilter, RecordedDeltasWriteExactlyWhatDirectWritesDo) {
   FilterOptions opt;
   opt.particles = 40;
@@ -181,20 +201,7 @@ TEST(ParticleFilter, RecordedDeltasWriteExactlyWhatDirectWritesDo) {
     ASSERT_TRUE(samePoses(direct.particles(), deltas.particles())) << "step " << t;
     ASSERT_EQ(direct.map().entryCount(), deltas.map().entryCount()) << "step " << t;
   }
-  std::size_t compared = 0;
-  direct.map().cells().forEachCell([&](CellIndex c, const auto&) {
-    for (std::size_t i = 0; i < opt.particles; ++i) {
-      const PenetrationCell* a = direct.map().read(direct.particles()[i].node, c);
-      const PenetrationCell* b = deltas.map().read(deltas.particles()[i].node, c);
-      ASSERT_EQ(a == nullptr, b == nullptr);
-      if (a) {
-        ASSERT_EQ(a->d_m, b->d_m);  // bit-identical, not just close
-        ASSERT_EQ(a->h, b->h);
-        ++compared;
-      }
-    }
-  });
-  EXPECT_GT(compared, 1000u);
+  EXPECT_GT(expectSameMaps(direct, deltas), 1000u);
 }
 
 // The recorded deltas applied in batches of particles (FilterOptions::write_batch_deltas)
@@ -242,21 +249,7 @@ TEST(ParticleFilter, DeltasAppliedInBatchesWriteWhatOneBatchDoes) {
     most_groups = std::max(most_groups, groups);
   }
   EXPECT_GT(most_groups, 18u);  // every budget made several batches at some step
-  std::size_t compared = 0;
-  whole.map().cells().forEachCell([&](CellIndex c, const auto&) {
-    for (const auto& pf : batched)
-      for (std::size_t i = 0; i < opt.particles; ++i) {
-        const PenetrationCell* a = whole.map().read(whole.particles()[i].node, c);
-        const PenetrationCell* b = pf->map().read(pf->particles()[i].node, c);
-        ASSERT_EQ(a == nullptr, b == nullptr);
-        if (a) {
-          ASSERT_EQ(a->d_m, b->d_m);
-          ASSERT_EQ(a->h, b->h);
-          ++compared;
-        }
-      }
-  });
-  EXPECT_GT(compared, 1000u);
+  for (const auto& pf : batched) EXPECT_GT(expectSameMaps(whole, *pf), 1000u);
 }
 
 // A naive full copy of one particle's map: every cell's value, written in place.
