@@ -75,6 +75,8 @@ SensorSettings loadSensorSettings(Config& cfg, const std::string& sec, const std
       static_cast<int>(cfg.getInt(sec, "max_insert_rays", d.cone.max_insert_rays, 1, 1024));
   c.free_margin_sigmas = cfg.getDouble(sec, "free_margin_sigmas", d.cone.free_margin_sigmas, 0, 20);
   c.no_return_free_m = cfg.getDouble(sec, "no_return_free_m", d.cone.no_return_free_m, 0, 1e4);
+  c.insert_max_outlier_posterior =
+      cfg.getDouble(sec, "insert_max_outlier_posterior", d.cone.insert_max_outlier_posterior, 0, 1);
   return o;
 }
 

@@ -32,6 +32,8 @@ void SonarConeOptions::validate() const {
           "free_margin_sigmas must be in [0, 20]");
   require(no_return_free_m >= 0 && std::isfinite(no_return_free_m),
           "no_return_free_m must be >= 0");
+  require(insert_max_outlier_posterior >= 0 && insert_max_outlier_posterior <= 1,
+          "insert_max_outlier_posterior must be in [0, 1]");
 }
 
 SonarConeModel::SonarConeModel(const SonarConeOptions& o, const RangeScanData& scan)
@@ -121,18 +123,53 @@ double SonarConeModel::readingLikelihood(double wx, double wy, double wc, double
   return (1 - o_.outlier_probability) * p + o_.outlier_probability / max_r;
 }
 
-double SonarConeModel::logLikelihood(const dpmap::Pose2& pose,
-                                     const dpmap::MapView<dpmap::PenetrationCell>& map) const {
+std::size_t SonarConeModel::PoseKeyHash::operator()(const PoseKey& k) const {
+  const std::hash<double> h;
+  return h(k.x) ^ (h(k.y) * 0x9E3779B97F4A7C15ull) ^ (h(k.theta) * 0xC2B2AE3D27D4EB4Full);
+}
+
+double SonarConeModel::weigh(const dpmap::Pose2& pose,
+                             const dpmap::MapView<dpmap::PenetrationCell>& map,
+                             std::vector<uint8_t>* written) const {
   double ll = 0;
   const double pc = std::cos(pose.theta_rad), ps = std::sin(pose.theta_rad);
+  const double max_r = scan_.max_range_m;
+  if (written) written->assign(scan_.beams.size(), 1);
   for (std::size_t i = 0; i < scan_.beams.size(); ++i) {
     const RangeBeam& b = scan_.beams[i];
     if (b.no_return) continue;  // silence is no evidence (specular walls)
     double wx, wy, wc, ws;
     sensors_[i].place(pose, pc, ps, wx, wy, wc, ws);
-    ll += std::log(readingLikelihood(wx, wy, wc, ws, b.range_m, map));
+    const double p = readingLikelihood(wx, wy, wc, ws, b.range_m, map);
+    ll += std::log(p);
+    // The outlier component's share of p (its posterior), as readingLikelihood mixes it in.
+    const double outlier = o_.outlier_probability / (max_r > 0 ? max_r : b.range_m + 1.0);
+    if (written && outlier > o_.insert_max_outlier_posterior * p) (*written)[i] = 0;
   }
   return ll;
+}
+
+double SonarConeModel::logLikelihood(const dpmap::Pose2& pose,
+                                     const dpmap::MapView<dpmap::PenetrationCell>& map) const {
+  if (!(o_.insert_max_outlier_posterior < 1)) return weigh(pose, map, nullptr);
+  std::vector<uint8_t> written;
+  const double ll = weigh(pose, map, &written);
+  const std::lock_guard<std::mutex> lock(written_mutex_);
+  written_[{pose.x_m, pose.y_m, pose.theta_rad}] = std::move(written);
+  return ll;
+}
+
+std::vector<uint8_t> SonarConeModel::writtenReadings(
+    const dpmap::Pose2& pose, const dpmap::MapView<dpmap::PenetrationCell>& map) const {
+  if (!(o_.insert_max_outlier_posterior < 1)) return std::vector<uint8_t>(scan_.beams.size(), 1);
+  {
+    const std::lock_guard<std::mutex> lock(written_mutex_);
+    const auto it = written_.find({pose.x_m, pose.y_m, pose.theta_rad});
+    if (it != written_.end()) return it->second;
+  }
+  std::vector<uint8_t> written;
+  weigh(pose, map, &written);
+  return written;
 }
 
 void SonarConeModel::insert(const dpmap::Pose2& pose,
@@ -148,10 +185,21 @@ void SonarConeModel::insert(const dpmap::Pose2& pose,
   thread_local CellSums<Sum> sums;  // insert() runs in the filter's threads at once
   thread_local std::vector<ArcEnd> arc;
   sums.clear();
+  // A pose that was never weighed (the first scan, written into the shared map) is weighed
+  // here against the map before the insert.
+  struct Before final : dpmap::MapView<dpmap::PenetrationCell> {
+    const dpmap::MapUpdate<dpmap::PenetrationCell>& update;
+    explicit Before(const dpmap::MapUpdate<dpmap::PenetrationCell>& u) : update(u) {}
+    const dpmap::PenetrationCell* read(dpmap::CellIndex c) const override {
+      return update.before(c);
+    }
+  };
+  const std::vector<uint8_t> written = writtenReadings(pose, Before(map));
   const double pc = std::cos(pose.theta_rad), ps = std::sin(pose.theta_rad);
   const double ap = scan_.cone_aperture_rad;
   for (std::size_t i = 0; i < scan_.beams.size(); ++i) {
     const RangeBeam& b = scan_.beams[i];
+    if (!written[i]) continue;  // an outlier by the particle's map
     const double length =
         b.no_return ? std::min(o_.no_return_free_m, scan_.max_range_m) : b.range_m;
     if (!(length > 0)) continue;

@@ -18,10 +18,19 @@
 ///    likely the particle's map makes each end cell to be a surface (evenly where it knows
 ///    nothing; Konolige 1997). Stops put on arc cells that are not on a surface are cleared
 ///    by other readings that cross them. Rays are spaced at most one cell apart at the range.
+///  - A reading that the particle's map explains as an outlier is not written into that map:
+///    crosstalk, multipath and the far echo heard past a smooth wall the cone met at a grazing
+///    angle would otherwise free a whole cone through walls the map already holds. The
+///    posterior of the likelihood's outlier component, given the map the reading was weighed
+///    against, decides (Thrun, Burgard & Fox 2005 §6.3 use the same responsibilities to learn
+///    a beam model's mixture); weighing remembers it per pose, so the insert reads no map.
 
 #include "models/SensorModels.h"
 
 #include <cstddef>
+#include <cstdint>
+#include <mutex>
+#include <unordered_map>
 #include <vector>
 
 namespace dpslam::models {
@@ -35,6 +44,9 @@ struct SonarConeOptions {
   double unknown_stop_per_m = 0.5;    ///< opacity h/d assumed for cells never observed
   double free_margin_sigmas = 2.0;    ///< free space ends this many sigmas before the range
   double no_return_free_m = 0.0;      ///< free space written for a reading without echo
+  /// A reading more likely than this to be an outlier, given the particle's map, is not
+  /// written into it (1: every reading is).
+  double insert_max_outlier_posterior = 0.2;
   void validate() const;
 };
 
@@ -48,6 +60,11 @@ class SonarConeModel final : public dpmap::SensorModel<dpmap::PenetrationCell> {
   /// Adds to d and h only; the arc's share of the stop is read from MapUpdate::before.
   bool insertsDeltas() const override { return true; }
 
+  /// Which of the scan's readings insert() writes at `pose` (1) and which it leaves out as
+  /// outliers (0), given the map the pose is weighed against; remembered from logLikelihood.
+  std::vector<uint8_t> writtenReadings(const dpmap::Pose2& pose,
+                                       const dpmap::MapView<dpmap::PenetrationCell>& map) const;
+
   /// p(r | cone at sensor pose (wx, wy) heading (wc, ws), map), outliers included.
   double readingLikelihood(double wx, double wy, double wc, double ws, double range,
                            const dpmap::MapView<dpmap::PenetrationCell>& map) const;
@@ -58,12 +75,26 @@ class SonarConeModel final : public dpmap::SensorModel<dpmap::PenetrationCell> {
                             const dpmap::MapView<dpmap::PenetrationCell>& map,
                             double* cone_survival, std::size_t bins) const;
 
+  struct PoseKey {
+    double x, y, theta;
+    bool operator==(const PoseKey& o) const { return x == o.x && y == o.y && theta == o.theta; }
+  };
+  struct PoseKeyHash {
+    std::size_t operator()(const PoseKey& k) const;
+  };
+  /// The per-reading likelihoods at one pose: log p(z | pose, map), and which readings to write.
+  double weigh(const dpmap::Pose2& pose, const dpmap::MapView<dpmap::PenetrationCell>& map,
+               std::vector<uint8_t>* written) const;
+
   SonarConeOptions o_;
   dpmap::GridGeometry grid_;
   const RangeScanData& scan_;
   std::vector<RobotRay> sensors_;  // one per beam: the sensor and its axis
   std::vector<double> offsets_c_;  // cos and sin of the likelihood rays' offsets from the axis
   std::vector<double> offsets_s_;
+  // The readings to write at each pose weighed this step (the model lives for one step).
+  mutable std::mutex written_mutex_;
+  mutable std::unordered_map<PoseKey, std::vector<uint8_t>, PoseKeyHash> written_;
 };
 
 }  // namespace dpslam::models

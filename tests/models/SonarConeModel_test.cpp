@@ -179,13 +179,57 @@ TEST(SonarConeModel, TheMapSaysWhichArcCellAnswered) {
   EXPECT_GT(v->h - 1.0f, 0.5f);
 }
 
+TEST(SonarConeModel, AReadingTheMapCallsAnOutlierIsNotWritten) {
+  // A wall across the whole cone at 1 m, seen free before it. A reading of 3 m went through
+  // it (crosstalk, or an echo heard past a wall met at a grazing angle): by this map it is
+  // almost surely an outlier, and writing it would free the cone through the wall. A reading
+  // of 1 m is written. Both whether or not the pose was weighed first (the insert then weighs
+  // it itself), and every reading is written with the posterior bound at 1.
+  const double edge = 12.5 * kPi / 180;
+  SonarConeOptions o = options();
+  o.outlier_probability = 0.05;
+  for (const bool weighed_first : {false, true}) {
+    for (const double range : {3.0, 1.0}) {
+      for (const double bound : {o.insert_max_outlier_posterior, 1.0}) {
+        Fixture f;
+        for (int k = -24; k <= 24; ++k) {
+          const double a = k * edge / 24;
+          f.freeRay(a, 0.97);
+          f.surface(1.01 * std::cos(a), 1.01 * std::sin(a));
+        }
+        f.map.indexWrites();
+        f.map.prepareReads();
+        const std::size_t before = f.map.entryCount();
+        SonarConeOptions oo = o;
+        oo.insert_max_outlier_posterior = bound;
+        const RangeScanData scan = oneSonar(range);
+        const SonarConeModel model(oo, scan);
+        if (weighed_first) {
+          const dpmap::NodeMapView<dpmap::PenetrationCell> view(f.map, f.root);
+          model.logLikelihood({0, 0, 0}, view);
+        }
+        const dpmap::NodeId child = f.map.tree().addChild(f.root, {0, 0, 0}, 0, 1);
+        {
+          dpmap::NodeMapUpdate<dpmap::PenetrationCell> update(f.map, child);
+          model.insert({0, 0, 0}, update);
+        }
+        f.map.indexWrites();
+        const bool written = f.map.entryCount() > before;
+        EXPECT_EQ(written, range < 2 || bound == 1.0)
+            << "range " << range << " bound " << bound << " weighed first " << weighed_first;
+      }
+    }
+  }
+}
+
 TEST(SonarConeModel, RejectsBadOptions) {
   const RangeScanData scan = oneSonar(1.0);
   for (auto bad :
        {+[](SonarConeOptions& o) { o.sigma_m = 0; }, +[](SonarConeOptions& o) { o.cone_rays = 0; },
         +[](SonarConeOptions& o) { o.outlier_probability = 1; },
         +[](SonarConeOptions& o) { o.free_margin_sigmas = -1; },
-        +[](SonarConeOptions& o) { o.unknown_stop_per_m = 0; }}) {
+        +[](SonarConeOptions& o) { o.unknown_stop_per_m = 0; },
+        +[](SonarConeOptions& o) { o.insert_max_outlier_posterior = 1.5; }}) {
     SonarConeOptions o = options();
     bad(o);
     EXPECT_THROW(SonarConeModel(o, scan), dpmap::InvalidArgument);
