@@ -1,6 +1,10 @@
 #include "app/Config.h"
 
+#include "app/FileUtil.h"
+
 #include <mrpt/config/CConfigFileMemory.h>
+
+#include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
@@ -8,7 +12,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
+#include <cstring>
 #include <map>
 #include <set>
 #include <sstream>
@@ -74,6 +78,10 @@ std::string mrptConfigError(const std::string& what) {
   return line_no + ": " + clean;
 }
 
+/// The largest config file read: far beyond any real config, far below a file that would fill
+/// memory (a config is read whole).
+constexpr std::size_t kMaxConfigBytes = std::size_t{16} << 20;
+
 // The shortest text that reads back as exactly v (0.1, not 0.10000000000000001).
 std::string formatDouble(double v) {
   char buf[64];
@@ -89,12 +97,27 @@ Config& Config::operator=(Config&&) noexcept = default;
 Config::~Config() = default;
 
 Config Config::fromFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw UserError(path + ": cannot open config file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw UserError(path + ": cannot read config file");
-  return fromText(ss.str(), path);
+  const int fd = openRegularFile(path, "config file");
+  std::string text;
+  char buf[1 << 16];
+  for (;;) {
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int err = errno;
+      ::close(fd);
+      throw UserError(path + ": cannot read config file: " + std::strerror(err));
+    }
+    if (n == 0) break;
+    if (text.size() + static_cast<std::size_t>(n) > kMaxConfigBytes) {
+      ::close(fd);
+      throw UserError(path + ": config file larger than " + std::to_string(kMaxConfigBytes) +
+                      " bytes (16 MiB)");
+    }
+    text.append(buf, static_cast<std::size_t>(n));
+  }
+  ::close(fd);
+  return fromText(text, path);
 }
 
 Config Config::fromText(const std::string& text, const std::string& origin) {
@@ -112,6 +135,8 @@ Config Config::fromText(const std::string& text, const std::string& origin) {
   while (std::getline(in, line)) {
     ++n;
     const std::string at = origin + ":" + std::to_string(n) + ": ";
+    if (line.size() > kMaxLineBytes)
+      throw UserError(at + "line longer than " + std::to_string(kMaxLineBytes) + " bytes (1 MiB)");
     // MRPT expands $eval{...} (a full expression language, loops included) everywhere, even in
     // comments: a config must not be able to run code or hang the program.
     if (line.find("$eval{") != std::string::npos)

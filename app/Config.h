@@ -26,9 +26,11 @@ struct UserError : std::runtime_error {
 
 class Config {
  public:
-  /// Loads `path`; throws UserError if it cannot be read.
+  /// Loads `path`; throws UserError if it is not a regular file, is larger than 16 MiB or
+  /// cannot be read.
   static Config fromFile(const std::string& path);
-  /// Parses INI text; `origin` names it in errors.
+  /// Parses INI text; `origin` names it in errors. A line longer than kMaxLineBytes is an
+  /// error.
   static Config fromText(const std::string& text, const std::string& origin);
 
   Config(Config&&) noexcept;

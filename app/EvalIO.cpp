@@ -75,7 +75,7 @@ std::vector<StampedPose> parseTumTrajectory(const std::string& text, const std::
 }
 
 std::vector<StampedPose> readTumTrajectory(const std::string& path) {
-  return parseTumTrajectory(readFileMaybeGz(path), path);
+  return parseTumTrajectory(readTextFileMaybeGz(path), path);
 }
 
 OccupancyImage readOccupancyPng(const std::string& path, double resolution_m, double origin_x_m,

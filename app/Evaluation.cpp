@@ -80,7 +80,7 @@ const char* RunMetrics::primaryErrorName(const GroundTruth& gt) {
 }
 
 MapPlacement readMapYaml(const std::string& path) {
-  const std::string text = readFileMaybeGz(path);
+  const std::string text = readTextFileMaybeGz(path);
   MapPlacement m;
   bool res = false, origin = false;
   std::istringstream in(text);

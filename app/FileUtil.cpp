@@ -5,6 +5,7 @@
 #include <zlib.h>
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 #include <algorithm>
 #include <cerrno>
@@ -25,6 +26,24 @@ std::string tempNameFor(const std::string& path) {
       .string();
 }
 constexpr std::size_t kBlock = 1 << 16;
+
+/// Throws UserError unless `st` is a regular file's.
+void requireRegular(const std::string& path, const struct stat& st, const std::string& what) {
+  const mode_t m = st.st_mode;
+  if (S_ISREG(m)) return;
+  if (S_ISDIR(m)) throw UserError(path + ": is a folder, not a " + what);
+  const char* kind = S_ISFIFO(m)   ? "a FIFO (named pipe)"
+                     : S_ISCHR(m)  ? "a character device"
+                     : S_ISBLK(m)  ? "a block device"
+                     : S_ISSOCK(m) ? "a socket"
+                                   : "a special file";
+  throw UserError(path + ": is " + kind + ", not a regular " + what);
+}
+
+std::string lineTooLong(const std::string& path, std::size_t line_no) {
+  return path + ":" + std::to_string(line_no) + ": line longer than " +
+         std::to_string(kMaxLineBytes) + " bytes (1 MiB): not a text file of this format";
+}
 
 /// Makes a rename durable: the folder's entry reaches the disk (best effort: some file systems
 /// cannot sync folders, and the data itself was synced already).
@@ -132,6 +151,32 @@ void ensureDirectory(const std::string& dir) {
     throw UserError(dir + ": output folder is not writable: " + std::strerror(errno));
 }
 
+int openRegularFile(const std::string& path, const std::string& what) {
+  // stat first, so that a device is never opened (opening some has effects); then the open
+  // does not wait (O_NONBLOCK) should the path have become a FIFO since, and fstat checks
+  // what was opened.
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    const int err = errno;
+    if (err == ENOENT || err == ENOTDIR) throw UserError(path + ": no such file");
+    throw UserError(path + ": cannot open: " + std::strerror(err));
+  }
+  requireRegular(path, st, what);
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);
+  if (fd < 0) throw UserError(path + ": cannot open: " + std::strerror(errno));
+  try {
+    if (::fstat(fd, &st) != 0) throw UserError(path + ": cannot open: " + std::strerror(errno));
+    requireRegular(path, st, what);
+    const int flags = ::fcntl(fd, F_GETFL);
+    if (flags < 0 || ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK) != 0)
+      throw UserError(path + ": cannot open: " + std::strerror(errno));
+  } catch (...) {
+    ::close(fd);
+    throw;
+  }
+  return fd;
+}
+
 std::string readFileMaybeGz(const std::string& path) {
   InputFile in(path);
   std::string out;
@@ -144,15 +189,41 @@ std::string readFileMaybeGz(const std::string& path) {
   return out;
 }
 
+std::string readTextFileMaybeGz(const std::string& path) {
+  InputFile in(path);
+  std::string out;
+  char buf[kBlock];
+  std::size_t line_no = 1, line_bytes = 0;  // the line being read, and its bytes so far
+  for (;;) {
+    const std::size_t n = in.read(buf, sizeof(buf));
+    if (n == 0) break;
+    for (const char* p = buf; p < buf + n;) {
+      const auto* nl = static_cast<const char*>(std::memchr(p, '\n', buf + n - p));
+      const auto k = static_cast<std::size_t>((nl ? nl : buf + n) - p);
+      if (line_bytes + k > kMaxLineBytes) throw UserError(lineTooLong(path, line_no));
+      if (!nl) {
+        line_bytes += k;
+        break;
+      }
+      ++line_no;
+      line_bytes = 0;
+      p = nl + 1;
+    }
+    out.append(buf, n);
+  }
+  return out;
+}
+
 // ---------------------------------------------------------------------------------------------
 // InputFile
 
 InputFile::InputFile(const std::string& path) : path_(path) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) throw UserError(path + ": no such file");
-  if (fs::is_directory(path, ec)) throw UserError(path + ": is a folder, not a file");
-  gzFile f = gzopen(path.c_str(), "rb");
-  if (!f) throw UserError(path + ": cannot open: " + std::strerror(errno ? errno : EIO));
+  const int fd = openRegularFile(path);
+  gzFile f = gzdopen(fd, "rb");
+  if (!f) {
+    ::close(fd);
+    throw UserError(path + ": cannot open: " + std::strerror(errno ? errno : EIO));
+  }
   gzbuffer(f, 1 << 17);
   gz_ = f;
 }
@@ -212,17 +283,18 @@ bool InputFile::getline(std::string& line) {
     }
     const char* start = buf_.data() + begin_;
     const auto* nl = static_cast<const char*>(std::memchr(start, '\n', end_ - begin_));
+    const auto k = static_cast<std::size_t>((nl ? nl : buf_.data() + end_) - start);
+    if (line.size() + k > kMaxLineBytes) throw UserError(lineTooLong(path_, lines_ + 1));
+    line.append(start, k);
     if (nl) {
-      const auto k = static_cast<std::size_t>(nl - start);
-      line.append(start, k);
       begin_ += k + 1;
       consumed_ += k + 1;
       break;
     }
-    line.append(start, end_ - begin_);
-    consumed_ += end_ - begin_;
+    consumed_ += k;
     begin_ = end_;
   }
+  ++lines_;
   if (!line.empty() && line.back() == '\r') line.pop_back();
   return true;
 }

@@ -54,15 +54,31 @@ bool isTemporaryNameOf(const std::string& name, const std::string& final_name);
 /// Creates a folder (and parents). Throws UserError if impossible or not writable.
 void ensureDirectory(const std::string& dir);
 
+/// The longest line a line-based reader of input (logs, trajectories, relations, configs)
+/// accepts: a longer one is an error naming the file and line, before it fills memory.
+constexpr std::size_t kMaxLineBytes = std::size_t{1} << 20;
+
+/// Opens `path` for reading (O_CLOEXEC) and returns the descriptor; throws UserError naming the
+/// path unless it is a regular file: missing, a folder, a FIFO (which would block the open or
+/// the reads), a device (/dev/zero: endless) or a socket. `what` names the kind of file in the
+/// folder error ("file", "config file").
+int openRegularFile(const std::string& path, const std::string& what = "file");
+
 /// Reads a whole file, gunzipping it if its content is gzip (whatever its name). Throws
-/// UserError naming the path if it is missing, unreadable, or a truncated/corrupt gzip file.
+/// UserError naming the path if it is missing, not a regular file, unreadable, or a
+/// truncated/corrupt gzip file.
 std::string readFileMaybeGz(const std::string& path);
+
+/// readFileMaybeGz for a line-based text: a line longer than kMaxLineBytes is an error naming
+/// the path and line, raised once that much of it is read.
+std::string readTextFileMaybeGz(const std::string& path);
 
 /// Sequential reader of a plain or gzip-compressed file (detected by content). Reads in blocks,
 /// so a large log is never held in memory as a whole. Non-copyable: owns the zlib handle.
 class InputFile {
  public:
-  /// Opens `path`; throws UserError if it is missing or cannot be opened.
+  /// Opens `path`; throws UserError if it is missing, not a regular file (see openRegularFile)
+  /// or cannot be opened.
   explicit InputFile(const std::string& path);
   ~InputFile();
   InputFile(const InputFile&) = delete;
@@ -72,7 +88,8 @@ class InputFile {
   /// data is exhausted. Throws UserError "PATH: ..." on a read error, corrupt or truncated gzip.
   std::size_t read(void* buf, std::size_t n);
   /// Reads the next line (without the '\n' and a trailing '\r'); false at the end of the data.
-  /// A last line without '\n' is returned too.
+  /// A last line without '\n' is returned too. A line longer than kMaxLineBytes is a UserError
+  /// "PATH:LINE: ...", raised before more of it is read.
   bool getline(std::string& line);
   /// True if no byte is left (reads ahead one block if needed; the block is not lost).
   bool atEnd();
@@ -93,6 +110,7 @@ class InputFile {
   std::size_t end_ = 0;    // one past the last valid byte in buf_
   bool eof_ = false;       // zlib reported the clean end of the data
   std::uint64_t consumed_ = 0;
+  std::size_t lines_ = 0;  // lines returned by getline
 };
 
 }  // namespace dpslam

@@ -24,7 +24,7 @@ std::vector<Relation> parseRelations(const std::string& text, const std::string&
 }
 
 std::vector<Relation> readRelations(const std::string& path) {
-  return parseRelations(readFileMaybeGz(path), path);
+  return parseRelations(readTextFileMaybeGz(path), path);
 }
 
 }  // namespace dpslam

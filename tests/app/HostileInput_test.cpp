@@ -1,0 +1,311 @@
+// Hostile inputs given to the real binary: paths that are not regular files (a FIFO blocks the
+// open or the reads, /dev/zero never ends, a folder reads as empty), a file that is one endless
+// line, a config with a key twice, an empty --out, a bad --set value. In every case: a one-line
+// error naming the file (and line or key) or the --set, exit != 0, no output written, within a
+// time and address-space bound that catches a hang or a read of the whole input into memory.
+
+#include "tests/app/TestFiles.h"
+
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kSource = DPSLAM_SOURCE_DIR;
+const std::string kDefault = kSource + "/config/default.ini";
+const std::string kGroundTruth = kSource + "/datasets/track/track.groundtruth.tum";
+
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kAsan = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kAsan = true;
+#else
+constexpr bool kAsan = false;
+#endif
+#else
+constexpr bool kAsan = false;
+#endif
+
+/// Address space of the child (not under AddressSanitizer, which reserves terabytes): twice
+/// what a short run needs, half of the 2 GiB line below. An input read whole into memory fails
+/// there instead of filling the machine's memory.
+constexpr rlim_t kAddressSpaceBytes = rlim_t{1} << 30;
+/// The child's peak resident memory must stay below this (checked under AddressSanitizer too).
+constexpr long kMaxResidentKb = 768L << 10;
+/// A refusal takes well under a second; a child still running after this hangs.
+constexpr double kTimeoutS = 60;
+/// A regular file of one line of this many bytes (sparse: no disk space, and no newline).
+constexpr off_t kHugeLineBytes = off_t{2} << 30;
+
+fs::path tempDir(const std::string& name) {
+  return dpslam::test::scratchDir("dpslam_hostile_", name);
+}
+
+using dpslam::test::slurp;
+
+struct Result {
+  bool exited = false;  ///< normal exit (else killed by a signal)
+  int code = -1;        ///< exit code, or the signal that killed it
+  bool timed_out = false;
+  long max_resident_kb = 0;
+  std::string err;
+  int lines() const { return static_cast<int>(std::count(err.begin(), err.end(), '\n')); }
+};
+
+/// Runs `dpslam ARGS` in the folder `dir` (so a default output folder would appear there),
+/// stderr to dir/stderr.txt, under kAddressSpaceBytes; killed after kTimeoutS.
+Result runDpslam(const std::vector<std::string>& args, const fs::path& dir) {
+  std::vector<std::string> argv = {DPSLAM_BINARY};
+  argv.insert(argv.end(), args.begin(), args.end());
+  const fs::path err = dir / "stderr.txt";
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    if (::chdir(dir.c_str()) != 0) ::_exit(126);
+    const int fd = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) ::dup2(fd, 2);
+    const int devnull = ::open("/dev/null", O_RDWR);
+    if (devnull >= 0) {
+      ::dup2(devnull, 0);
+      ::dup2(devnull, 1);
+    }
+    if (!kAsan) {
+      struct rlimit rl {};
+      rl.rlim_cur = rl.rlim_max = kAddressSpaceBytes;
+      ::setrlimit(RLIMIT_AS, &rl);
+    }
+    std::vector<char*> cargv;
+    for (auto& a : argv) cargv.push_back(a.data());
+    cargv.push_back(nullptr);
+    ::execv(cargv[0], cargv.data());
+    ::_exit(127);
+  }
+  Result r;
+  const auto t0 = std::chrono::steady_clock::now();
+  int status = 0;
+  struct rusage usage {};
+  for (;;) {
+    if (::wait4(pid, &status, WNOHANG, &usage) == pid) break;
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > kTimeoutS) {
+      ::kill(pid, SIGKILL);
+      ::wait4(pid, &status, 0, &usage);
+      r.timed_out = true;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  r.max_resident_kb = usage.ru_maxrss;
+  if (!r.timed_out) {
+    r.exited = WIFEXITED(status);
+    r.code = r.exited ? WEXITSTATUS(status) : WTERMSIG(status);
+  }
+  r.err = slurp(err);
+  return r;
+}
+
+/// A clean refusal: no hang, bounded memory, exit 1, one line holding every one of `says`.
+void expectRefused(const Result& r, const std::vector<std::string>& says) {
+  ASSERT_FALSE(r.timed_out) << "still running after " << kTimeoutS << " s (hangs): " << r.err;
+  EXPECT_LT(r.max_resident_kb, kMaxResidentKb) << r.err;
+  EXPECT_TRUE(r.exited) << "killed by signal " << r.code << ": " << r.err;
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_EQ(r.lines(), 1) << r.err;
+  for (const std::string& s : says) EXPECT_NE(r.err.find(s), std::string::npos) << r.err;
+}
+
+/// `dpslam run` arguments of a short run of the default config into `out`, plus `extra`.
+std::vector<std::string> shortRun(const fs::path& out, const std::vector<std::string>& extra) {
+  std::vector<std::string> a = {"run",   kDefault,
+                                "--set", "input.max_steps=5",
+                                "--set", "filter.particles=5",
+                                "--set", "output.progress=off",
+                                "--out", out.string()};
+  a.insert(a.end(), extra.begin(), extra.end());
+  return a;
+}
+
+std::string makeFifo(const fs::path& p) {
+  EXPECT_EQ(::mkfifo(p.c_str(), 0644), 0) << p;
+  return p.string();
+}
+
+/// A file of `bytes` zero bytes that takes no disk space: one line, never a newline.
+std::string hugeLine(const fs::path& p, off_t bytes = kHugeLineBytes) {
+  const int fd = ::open(p.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  EXPECT_GE(fd, 0) << p;
+  EXPECT_EQ(::ftruncate(fd, bytes), 0) << p;
+  ::close(fd);
+  return p.string();
+}
+
+/// A process that writes `text` into the FIFO `path` over and over (once a reader opens it)
+/// until it is killed.
+pid_t fifoWriter(const std::string& path, const std::string& text) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::signal(SIGPIPE, SIG_IGN);
+    for (;;) {
+      const int fd = ::open(path.c_str(), O_WRONLY);
+      if (fd < 0) ::_exit(1);
+      while (::write(fd, text.data(), text.size()) > 0) {
+      }
+      ::close(fd);
+    }
+  }
+  return pid;
+}
+
+void stop(pid_t pid) {
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+}
+
+// --- Paths that are not regular files -------------------------------------------------------
+
+TEST(HostileInput, LogThatIsAFifoWithoutAWriterIsRefused) {
+  const fs::path dir = tempDir("fifo_log");
+  const std::string fifo = makeFifo(dir / "log.fifo");
+  expectRefused(runDpslam(shortRun(dir / "out", {"--set", "input.log=" + fifo}), dir),
+                {fifo + ": is a FIFO", "not a regular file"});
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
+TEST(HostileInput, LogThatIsAFifoWithAWriterIsRefused) {
+  // The writer feeds a rawlog; its reader (the format detection, then the sandbox child
+  // opening the path again) would wait for data or for the end of a stream that never ends.
+  const fs::path dir = tempDir("fifo_log_writer");
+  const std::string fifo = makeFifo(dir / "log.fifo");
+  const pid_t writer = fifoWriter(fifo, slurp(kSource + "/datasets/track/track.rawlog"));
+  const Result r = runDpslam(shortRun(dir / "out", {"--set", "input.log=" + fifo}), dir);
+  stop(writer);
+  expectRefused(r, {fifo + ": is a FIFO", "not a regular file"});
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
+TEST(HostileInput, ConfigThatIsAFifoIsRefused) {
+  const fs::path dir = tempDir("fifo_config");
+  const std::string fifo = makeFifo(dir / "config.ini");
+  expectRefused(runDpslam({"run", fifo, "--out", (dir / "out").string()}, dir),
+                {fifo + ": is a FIFO", "not a regular config file"});
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
+TEST(HostileInput, ConfigThatIsAFolderIsRefusedAsAFolder) {
+  // It read as an empty config: "[input] log: required key is missing".
+  const fs::path dir = tempDir("folder_config");
+  fs::create_directories(dir / "config.ini");
+  const std::string cfg = (dir / "config.ini").string();
+  const Result r = runDpslam({"run", cfg, "--out", (dir / "out").string()}, dir);
+  expectRefused(r, {cfg + ": is a folder, not a config file"});
+  EXPECT_EQ(r.err.find("required key"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
+TEST(HostileInput, CharacterDevicesAsConfigOrLogAreRefused) {
+  // /dev/zero never ends and holds no newline: read as a config or a CARMEN log, it filled
+  // gigabytes of memory.
+  const fs::path dir = tempDir("dev_zero");
+  expectRefused(runDpslam({"run", "/dev/zero", "--out", (dir / "out").string()}, dir),
+                {"/dev/zero: is a character device", "not a regular config file"});
+  expectRefused(
+      runDpslam(shortRun(dir / "out", {"--set", "input.log=/dev/zero", "--set",
+                                       "input.format=carmen", "--set", "limits.max_memory_mb=500"}),
+                dir),
+      {"/dev/zero: is a character device", "not a regular file"});
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
+TEST(HostileInput, EvalInputsThatAreNotRegularFilesAreRefused) {
+  const fs::path dir = tempDir("eval_inputs");
+  const std::string fifo = makeFifo(dir / "input.fifo");
+  const std::string json = (dir / "eval.json").string();
+  expectRefused(
+      runDpslam({"eval", "--traj", "/dev/zero", "--gt", kGroundTruth, "--json", json}, dir),
+      {"/dev/zero: is a character device"});
+  expectRefused(runDpslam({"eval", "--traj", kGroundTruth, "--gt", fifo, "--json", json}, dir),
+                {fifo + ": is a FIFO"});
+  expectRefused(
+      runDpslam({"eval", "--traj", kGroundTruth, "--relations", fifo, "--json", json}, dir),
+      {fifo + ": is a FIFO"});
+  const std::string world = kSource + "/datasets/track/track.world.png";
+  const std::string folder = (dir / "map.png").string();
+  fs::create_directories(folder);
+  expectRefused(runDpslam({"eval", "--map", folder, "--gt-map", world, "--resolution", "0.05",
+                           "--json", json},
+                          dir),
+                {folder + ": is a folder, not a file"});
+  expectRefused(
+      runDpslam({"eval", "--map", world, "--gt-map", fifo, "--resolution", "0.05", "--json", json},
+                dir),
+      {fifo + ": is a FIFO"});
+  EXPECT_FALSE(fs::exists(json));
+  fs::remove_all(dir);
+}
+
+// --- Endless lines ---------------------------------------------------------------------------
+
+const std::string kLineTooLong = ":1: line longer than 1048576 bytes";
+
+TEST(HostileInput, LogOfOneHugeLineIsAnErrorNamingTheLine) {
+  const fs::path dir = tempDir("huge_log");
+  const std::string log = hugeLine(dir / "huge.log");
+  for (const char* format : {"carmen", "dpslam"})
+    expectRefused(runDpslam(shortRun(dir / "out", {"--set", "input.log=" + log, "--set",
+                                                   std::string("input.format=") + format}),
+                            dir),
+                  {log + kLineTooLong});
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
+TEST(HostileInput, EvalInputOfOneHugeLineIsAnErrorNamingTheLine) {
+  const fs::path dir = tempDir("huge_eval");
+  const std::string huge = hugeLine(dir / "huge.txt");
+  const std::string json = (dir / "eval.json").string();
+  expectRefused(runDpslam({"eval", "--traj", huge, "--gt", kGroundTruth, "--json", json}, dir),
+                {huge + kLineTooLong});
+  expectRefused(runDpslam({"eval", "--traj", kGroundTruth, "--gt", huge, "--json", json}, dir),
+                {huge + kLineTooLong});
+  expectRefused(
+      runDpslam({"eval", "--traj", kGroundTruth, "--relations", huge, "--json", json}, dir),
+      {huge + kLineTooLong});
+  EXPECT_FALSE(fs::exists(json));
+  fs::remove_all(dir);
+}
+
+TEST(HostileInput, ConfigOfOneHugeLineIsAnErrorNamingTheFile) {
+  const fs::path dir = tempDir("huge_config");
+  const std::string cfg = hugeLine(dir / "huge.ini");
+  expectRefused(runDpslam({"run", cfg, "--out", (dir / "out").string()}, dir),
+                {cfg + ": config file larger than 16777216 bytes"});
+  // Within the size limit, a line longer than 1 MiB is an error naming it.
+  const std::string long_line = (dir / "long.ini").string();
+  std::ofstream(long_line) << "[input]\nlog = " << std::string(std::size_t{3} << 20, 'x') << "\n";
+  expectRefused(runDpslam({"run", long_line, "--out", (dir / "out").string()}, dir),
+                {long_line + ":2: line longer than 1048576 bytes"});
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
+}  // namespace
