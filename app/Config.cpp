@@ -165,7 +165,12 @@ Config Config::fromText(const std::string& text, const std::string& origin) {
     if (t.back() == '\\')
       throw UserError(at + "a line may not end in '\\' (no line continuations)");
     if (!in_section) throw UserError(at + "key outside any [section]: " + quoted(t));
-    keys.emplace(std::make_pair(section, trim(t.substr(0, eq))), n);
+    const std::string key = trim(t.substr(0, eq));
+    // MRPT keeps the last value of a key given twice: the first would be ignored silently.
+    const auto [it, first] = keys.emplace(std::make_pair(section, key), n);
+    if (!first)
+      throw UserError(at + "key " + quoted(key) + " of [" + section + "] given twice (lines " +
+                      std::to_string(it->second) + " and " + std::to_string(n) + ")");
   }
   try {
     c.ini_->setContent(text);

@@ -29,8 +29,8 @@ class Config {
   /// Loads `path`; throws UserError if it is not a regular file, is larger than 16 MiB or
   /// cannot be read.
   static Config fromFile(const std::string& path);
-  /// Parses INI text; `origin` names it in errors. A line longer than kMaxLineBytes is an
-  /// error.
+  /// Parses INI text; `origin` names it in errors. A key given twice in a section and a line
+  /// longer than kMaxLineBytes are errors.
   static Config fromText(const std::string& text, const std::string& origin);
 
   Config(Config&&) noexcept;

@@ -308,4 +308,18 @@ TEST(HostileInput, ConfigOfOneHugeLineIsAnErrorNamingTheFile) {
   fs::remove_all(dir);
 }
 
+// --- Config keys, --out and --set -------------------------------------------------------------
+
+TEST(HostileInput, KeyGivenTwiceInASectionIsAnErrorNamingBothLines) {
+  // MRPT kept the last value: the first was ignored without a word.
+  const fs::path dir = tempDir("duplicate_key");
+  const std::string cfg = (dir / "twice.ini").string();
+  std::ofstream(cfg) << "[input]\nlog = " << kSource << "/datasets/track/track.rawlog\n"
+                     << "max_steps = 5\n[filter]\nparticles = 5\n; more\nparticles = 7\n";
+  expectRefused(runDpslam({"run", cfg, "--out", (dir / "out").string()}, dir),
+                {cfg + ":7: key 'particles' of [filter] given twice (lines 5 and 7)"});
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
 }  // namespace
