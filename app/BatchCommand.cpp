@@ -119,6 +119,8 @@ BatchArgs parseArgs(const Args& args) {
         throw UserError("--jobs: '" + v + "' is not a number of jobs (1-4096)");
     } else if (a == "--out") {
       b.out = value("a folder");
+      // Empty, it would be taken as "not given", and the outputs would go to the experiment's.
+      if (b.out.empty()) throw UserError("--out '': the output folder may not be empty");
     } else if (a == "--emit-jobs") {
       b.emit_jobs = value("a file");
     } else if (a == "--emit-slurm") {

@@ -24,6 +24,8 @@ ConfigCommandArgs parseConfigCommandArgs(const Args& args, const std::string& co
     } else if (a == "--out") {
       if (i + 1 >= args.size()) throw UserError("--out needs a folder");
       r.out = args[++i];
+      // Empty, it would be taken as "not given", and the outputs would go to [output] dir.
+      if (r.out.empty()) throw UserError("--out '': the output folder may not be empty");
     } else if (a.rfind("--", 0) == 0) {
       throw UserError("unknown option '" + a + "'" + see);
     } else if (r.config.empty()) {

@@ -322,4 +322,13 @@ TEST(HostileInput, KeyGivenTwiceInASectionIsAnErrorNamingBothLines) {
   fs::remove_all(dir);
 }
 
+TEST(HostileInput, EmptyOutIsRefused) {
+  // It was taken as "not given": the run wrote to the config's [output] dir (out/default).
+  const fs::path dir = tempDir("empty_out");
+  const Result r = runDpslam(shortRun("", {}), dir);
+  expectRefused(r, {"--out ''"});
+  EXPECT_FALSE(fs::exists(dir / "out")) << r.err;
+  fs::remove_all(dir);
+}
+
 }  // namespace
