@@ -122,13 +122,15 @@ CompareSetup loadCompareSetup(const std::string& config_path,
       const auto eq = line.find(" = ");
       if (eq == std::string::npos) continue;
       const std::string k = line.substr(0, eq);
-      cfg.applyOverride("input." + k + "=" +
-                        (k == "log" ? absolute(c.run.log_path) : line.substr(eq + 3)));
+      cfg.applyOverride(
+          "input." + k + "=" + (k == "log" ? absolute(c.run.log_path) : line.substr(eq + 3)),
+          false);
     }
   }
   // MRPT: same seed and start pose as DP-SLAM unless [rbpf] says otherwise.
-  if (!cfg.has("rbpf", "seed")) cfg.applyOverride("rbpf.seed=" + std::to_string(c.run.seed));
-  if (!cfg.has("rbpf", "initial_pose")) cfg.applyOverride("rbpf.initial_pose=" + poseText(c.run));
+  if (!cfg.has("rbpf", "seed")) cfg.applyOverride("rbpf.seed=" + std::to_string(c.run.seed), false);
+  if (!cfg.has("rbpf", "initial_pose"))
+    cfg.applyOverride("rbpf.initial_pose=" + poseText(c.run), false);
   if (!cfg.hasSection("rbpf"))
     throw UserError(config_path + ": no [rbpf] section (MRPT's side of the comparison)");
   c.rbpf = loadRbpfSettings(cfg, config_path);

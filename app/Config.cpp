@@ -201,7 +201,7 @@ Config Config::fromText(const std::string& text, const std::string& origin) {
   return c;
 }
 
-void Config::applyOverride(const std::string& assignment) {
+void Config::applyOverride(const std::string& assignment, bool from_set) {
   const auto dot = assignment.find('.');
   const auto eq = assignment.find('=');
   if (dot == std::string::npos || eq == std::string::npos || dot > eq || dot == 0 || eq == dot + 1)
@@ -210,6 +210,15 @@ void Config::applyOverride(const std::string& assignment) {
   const std::string key = trim(assignment.substr(dot + 1, eq - dot - 1));
   const std::string value = trim(assignment.substr(eq + 1));
   ini_->write(section, key, value);
+  if (!from_set) {
+    overridden_.erase({section, key});
+    return;
+  }
+  // Errors about the value name the --set it came from, not the file (one line, cut short).
+  std::string shown;
+  for (char ch : assignment.substr(0, 120))
+    shown += (static_cast<unsigned char>(ch) < 0x20) ? '?' : ch;
+  overridden_[{section, key}] = "--set " + shown + (assignment.size() > 120 ? "..." : "");
 }
 
 bool Config::hasSection(const std::string& section) const {
@@ -225,6 +234,8 @@ bool Config::has(const std::string& section, const std::string& key) const {
 }
 
 std::string Config::where(const std::string& section, const std::string& key) const {
+  const auto o = overridden_.find({section, key});
+  if (o != overridden_.end()) return o->second + " [" + section + "] " + key;
   return origin_ + " [" + section + "] " + key;
 }
 

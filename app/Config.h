@@ -37,8 +37,9 @@ class Config {
   Config& operator=(Config&&) noexcept;
   ~Config();
 
-  /// Applies a command-line override "SECTION.key=value".
-  void applyOverride(const std::string& assignment);
+  /// Applies an override "SECTION.key=value". Given on the command line (`from_set`), errors
+  /// about the value name it as "--set SECTION.key=value"; otherwise they name the file.
+  void applyOverride(const std::string& assignment, bool from_set = true);
 
   bool has(const std::string& section, const std::string& key) const;
   bool hasSection(const std::string& section) const;
@@ -76,7 +77,8 @@ class Config {
   std::vector<std::string> keys(const std::string& section) const;
 
   const std::string& origin() const { return origin_; }
-  /// "file [section] key" for error messages.
+  /// "file [section] key" for error messages; for a value given with --set,
+  /// "--set section.key=value [section] key".
   std::string where(const std::string& section, const std::string& key) const;
 
  private:
@@ -88,6 +90,8 @@ class Config {
   std::string origin_;
   std::map<std::string, std::map<std::string, std::string>> used_;
   std::set<std::string> used_sections_;
+  /// (section, key) -> "--set ..." for the values applyOverride gave.
+  std::map<std::pair<std::string, std::string>, std::string> overridden_;
 };
 
 }  // namespace dpslam

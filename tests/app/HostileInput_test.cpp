@@ -331,4 +331,21 @@ TEST(HostileInput, EmptyOutIsRefused) {
   fs::remove_all(dir);
 }
 
+TEST(HostileInput, SetErrorNamesTheSetNotTheConfigFile) {
+  const fs::path dir = tempDir("set_error");
+  const Result r = runDpslam(shortRun(dir / "out", {"--set", "filter.particles=0"}), dir);
+  expectRefused(r, {"--set filter.particles=0 [filter] particles: 0 is outside"});
+  EXPECT_EQ(r.err.find("default.ini"), std::string::npos) << r.err;
+  const Result c = runDpslam(shortRun(dir / "out", {"--set", "filter.resampling=nope"}), dir);
+  expectRefused(c, {"--set filter.resampling=nope [filter] resampling: 'nope' is not one of"});
+  // The same value written in the file is blamed on the file.
+  const std::string cfg = (dir / "zero.ini").string();
+  std::ofstream(cfg) << "[input]\nlog = " << kSource << "/datasets/track/track.rawlog\n"
+                     << "[filter]\nparticles = 0\n";
+  expectRefused(runDpslam({"run", cfg, "--out", (dir / "out").string()}, dir),
+                {cfg + " [filter] particles: 0 is outside"});
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
 }  // namespace
