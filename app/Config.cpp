@@ -1,6 +1,10 @@
 #include "app/Config.h"
 
+#include "app/FileUtil.h"
+
 #include <mrpt/config/CConfigFileMemory.h>
+
+#include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
@@ -8,7 +12,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
+#include <cstring>
 #include <map>
 #include <set>
 #include <sstream>
@@ -74,6 +78,10 @@ std::string mrptConfigError(const std::string& what) {
   return line_no + ": " + clean;
 }
 
+/// The largest config file read: far beyond any real config, far below a file that would fill
+/// memory (a config is read whole).
+constexpr std::size_t kMaxConfigBytes = std::size_t{16} << 20;
+
 // The shortest text that reads back as exactly v (0.1, not 0.10000000000000001).
 std::string formatDouble(double v) {
   char buf[64];
@@ -89,12 +97,27 @@ Config& Config::operator=(Config&&) noexcept = default;
 Config::~Config() = default;
 
 Config Config::fromFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw UserError(path + ": cannot open config file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw UserError(path + ": cannot read config file");
-  return fromText(ss.str(), path);
+  const int fd = openRegularFile(path, "config file");
+  std::string text;
+  char buf[1 << 16];
+  for (;;) {
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int err = errno;
+      ::close(fd);
+      throw UserError(path + ": cannot read config file: " + std::strerror(err));
+    }
+    if (n == 0) break;
+    if (text.size() + static_cast<std::size_t>(n) > kMaxConfigBytes) {
+      ::close(fd);
+      throw UserError(path + ": config file larger than " + std::to_string(kMaxConfigBytes) +
+                      " bytes (16 MiB)");
+    }
+    text.append(buf, static_cast<std::size_t>(n));
+  }
+  ::close(fd);
+  return fromText(text, path);
 }
 
 Config Config::fromText(const std::string& text, const std::string& origin) {
@@ -112,6 +135,8 @@ Config Config::fromText(const std::string& text, const std::string& origin) {
   while (std::getline(in, line)) {
     ++n;
     const std::string at = origin + ":" + std::to_string(n) + ": ";
+    if (line.size() > kMaxLineBytes)
+      throw UserError(at + "line longer than " + std::to_string(kMaxLineBytes) + " bytes (1 MiB)");
     // MRPT expands $eval{...} (a full expression language, loops included) everywhere, even in
     // comments: a config must not be able to run code or hang the program.
     if (line.find("$eval{") != std::string::npos)
@@ -140,7 +165,12 @@ Config Config::fromText(const std::string& text, const std::string& origin) {
     if (t.back() == '\\')
       throw UserError(at + "a line may not end in '\\' (no line continuations)");
     if (!in_section) throw UserError(at + "key outside any [section]: " + quoted(t));
-    keys.emplace(std::make_pair(section, trim(t.substr(0, eq))), n);
+    const std::string key = trim(t.substr(0, eq));
+    // MRPT keeps the last value of a key given twice: the first would be ignored silently.
+    const auto [it, first] = keys.emplace(std::make_pair(section, key), n);
+    if (!first)
+      throw UserError(at + "key " + quoted(key) + " of [" + section + "] given twice (lines " +
+                      std::to_string(it->second) + " and " + std::to_string(n) + ")");
   }
   try {
     c.ini_->setContent(text);
@@ -171,7 +201,7 @@ Config Config::fromText(const std::string& text, const std::string& origin) {
   return c;
 }
 
-void Config::applyOverride(const std::string& assignment) {
+void Config::applyOverride(const std::string& assignment, bool from_set) {
   const auto dot = assignment.find('.');
   const auto eq = assignment.find('=');
   if (dot == std::string::npos || eq == std::string::npos || dot > eq || dot == 0 || eq == dot + 1)
@@ -180,6 +210,15 @@ void Config::applyOverride(const std::string& assignment) {
   const std::string key = trim(assignment.substr(dot + 1, eq - dot - 1));
   const std::string value = trim(assignment.substr(eq + 1));
   ini_->write(section, key, value);
+  if (!from_set) {
+    overridden_.erase({section, key});
+    return;
+  }
+  // Errors about the value name the --set it came from, not the file (one line, cut short).
+  std::string shown;
+  for (char ch : assignment.substr(0, 120))
+    shown += (static_cast<unsigned char>(ch) < 0x20) ? '?' : ch;
+  overridden_[{section, key}] = "--set " + shown + (assignment.size() > 120 ? "..." : "");
 }
 
 bool Config::hasSection(const std::string& section) const {
@@ -195,6 +234,8 @@ bool Config::has(const std::string& section, const std::string& key) const {
 }
 
 std::string Config::where(const std::string& section, const std::string& key) const {
+  const auto o = overridden_.find({section, key});
+  if (o != overridden_.end()) return o->second + " [" + section + "] " + key;
   return origin_ + " [" + section + "] " + key;
 }
 
