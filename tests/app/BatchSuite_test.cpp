@@ -213,12 +213,13 @@ TEST(BatchSuite, CompareWithDpslamConfigUsesThatRunConfigAsItIs) {
   } catch (const UserError& e) {
     EXPECT_NE(std::string(e.what()).find("[filter]"), std::string::npos) << e.what();
   }
-  // A misspelled key in the run config is named with that file.
+  // A misspelled key given with --set for the run config is named with that --set.
   try {
     loadCompareSetup(cfg, {"filter.particlez=3"});
     FAIL() << "unknown key accepted";
   } catch (const UserError& e) {
-    EXPECT_NE(std::string(e.what()).find("default.ini"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--set filter.particlez=3"), std::string::npos)
+        << e.what();
     EXPECT_NE(std::string(e.what()).find("particlez"), std::string::npos) << e.what();
   }
 }
