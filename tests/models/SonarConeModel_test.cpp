@@ -197,24 +197,38 @@ TEST(SonarConeModel, AReadingTheMapCallsAnOutlierIsNotWritten) {
           f.freeRay(a, 0.97);
           f.surface(1.01 * std::cos(a), 1.01 * std::sin(a));
         }
+        // The reading goes into a new node (one of two children, as the filter writes).
+        const dpmap::NodeId a = f.map.tree().addChild(f.root, {0, 0, 0}, 0, 1);
+        const dpmap::NodeId b = f.map.tree().addChild(f.root, {0, 0, 0}, 0, 1);
+        std::vector<dpmap::NodeId> leaves{a, b};
+        f.map.prune({f.root}, leaves);
+        const dpmap::NodeId node = leaves[0];  // prune may relabel
         f.map.indexWrites();
         f.map.prepareReads();
-        const std::size_t before = f.map.entryCount();
+        // A written reading adds its one stop to the node's map.
+        const auto stops = [&] {
+          double h = 0;
+          f.map.cells().forEachCell([&](dpmap::CellIndex c, const auto&) {
+            if (const dpmap::PenetrationCell* v = f.map.read(node, c)) h += v->h;
+          });
+          return h;
+        };
+        const double before = stops();
         SonarConeOptions oo = o;
         oo.insert_max_outlier_posterior = bound;
         const RangeScanData scan = oneSonar(range);
         const SonarConeModel model(oo, scan);
         if (weighed_first) {
-          const dpmap::NodeMapView<dpmap::PenetrationCell> view(f.map, f.root);
+          const dpmap::NodeMapView<dpmap::PenetrationCell> view(f.map, node);
           model.logLikelihood({0, 0, 0}, view);
         }
-        const dpmap::NodeId child = f.map.tree().addChild(f.root, {0, 0, 0}, 0, 1);
         {
-          dpmap::NodeMapUpdate<dpmap::PenetrationCell> update(f.map, child);
+          dpmap::NodeMapUpdate<dpmap::PenetrationCell> update(f.map, node);
           model.insert({0, 0, 0}, update);
         }
         f.map.indexWrites();
-        const bool written = f.map.entryCount() > before;
+        f.map.prepareReads();
+        const bool written = stops() - before > 0.5;
         EXPECT_EQ(written, range < 2 || bound == 1.0)
             << "range " << range << " bound " << bound << " weighed first " << weighed_first;
       }
