@@ -308,6 +308,12 @@ int runCommand(const Args& args) {
     summary.set("completed", false);
     summary.set("status", "failed");
     if (!summary.find("error")) summary.set("error", e.what());
+    // The log's steps the filter finished before the failure (a failure mid-run leaves r as
+    // it was: the progress counts the filter's steps).
+    std::size_t done = r.steps_done;
+    if (done == 0 && progress.done() > 0)
+      done = every_step ? progress.done() : selected[progress.done() - 1] + 1;
+    summary.set("steps_completed", done);
     try {
       writeFileAtomic((fs::path(s.out_dir) / "summary.json").string(), summary.dump());
     } catch (const std::exception&) {

@@ -335,6 +335,7 @@ Progress::Progress(std::size_t total, const std::string& mode) : total_(total) {
 }
 
 void Progress::update(std::size_t done) {
+  done_ = done;
   if (off_ || total_ == 0) return;
   const auto now = std::chrono::steady_clock::now();
   const double el = std::chrono::duration<double>(now - start_).count();

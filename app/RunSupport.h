@@ -125,9 +125,12 @@ class Progress {
   Progress(std::size_t total, const std::string& mode);
   void update(std::size_t done);
   void finish();
+  /// The steps done at the last update (also with the display off).
+  std::size_t done() const { return done_; }
 
  private:
   std::size_t total_;
+  std::size_t done_ = 0;
   bool bar_ = false, off_ = false;
   std::size_t next_line_ = 0;
   std::chrono::steady_clock::time_point start_, last_;

@@ -375,6 +375,10 @@ TEST(RunFaults, FileSizeLimitMidOutputsFailsCleanly) {
   const std::string summary = summaryOf(out);
   EXPECT_NE(summary.find("\"completed\": false"), std::string::npos) << summary;
   EXPECT_NE(summary.find("\"status\": \"failed\""), std::string::npos) << summary;
+  // stats.csv grows by a row per step: it failed mid-run, after the steps it holds.
+  const long done = jsonInt(summary, "steps_completed");
+  EXPECT_GT(done, 0) << summary;
+  EXPECT_LT(done, 150) << summary;
   EXPECT_FALSE(fs::exists(out / "stats.csv"));
   EXPECT_FALSE(fs::exists(out / "map.png"));
   expectNoPartialFiles(out);
@@ -416,6 +420,10 @@ TEST(RunFaults, FullDiskFailsCleanly) {
   EXPECT_NE(r.err.find("No space left on device"), std::string::npos) << r.err;
   // The summary is the "running" marker or the failure report: never completed.
   EXPECT_NE(summaryOf(keep).find("\"completed\": false"), std::string::npos) << summaryOf(keep);
+  if (summaryOf(keep).find("\"status\": \"failed\"") != std::string::npos) {  // it fitted
+    EXPECT_GT(jsonInt(summaryOf(keep), "steps_completed"), 0) << summaryOf(keep);
+    EXPECT_LE(jsonInt(summaryOf(keep), "steps_completed"), 150) << summaryOf(keep);
+  }
   expectNoPartialFiles(keep);
   fs::remove_all(dir);
 }
