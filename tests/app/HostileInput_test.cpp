@@ -4,6 +4,7 @@
 // error naming the file (and line or key) or the --set, exit != 0, no output written, within a
 // time and address-space bound that catches a hang or a read of the whole input into memory.
 
+#include "tests/app/Sanitized.h"
 #include "tests/app/TestFiles.h"
 
 #include <gtest/gtest.h>
@@ -30,17 +31,7 @@ const std::string kSource = DPSLAM_SOURCE_DIR;
 const std::string kDefault = kSource + "/config/default.ini";
 const std::string kGroundTruth = kSource + "/datasets/track/track.groundtruth.tum";
 
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kAsan = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr bool kAsan = true;
-#else
-constexpr bool kAsan = false;
-#endif
-#else
-constexpr bool kAsan = false;
-#endif
+using dpslam::test::kAsan;
 
 /// Address space of the child (not under AddressSanitizer, which reserves terabytes): twice
 /// what a short run needs, half of the 2 GiB line below. An input read whole into memory fails

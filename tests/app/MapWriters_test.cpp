@@ -1,6 +1,7 @@
 #include "app/MapWriters.h"
 #include "app/Config.h"
 #include "app/RunSupport.h"
+#include "tests/app/Sanitized.h"
 
 #include <mrpt/io/CFileGZInputStream.h>
 #include <mrpt/maps/COccupancyGridMap2D.h>
@@ -193,17 +194,7 @@ TEST_F(MapWritersTest, InvalidGridsAreErrors) {
   EXPECT_FALSE(fs::exists(path("a.png")));
 }
 
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kAsan = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr bool kAsan = true;
-#else
-constexpr bool kAsan = false;
-#endif
-#else
-constexpr bool kAsan = false;
-#endif
+using dpslam::test::kAsan;
 
 // Found by the soak run (100,000 steps, thesis-binary at 1 cm): writing map.bt took 490 MB, as
 // OctoMap held every voxel of every column (187,000 occupied cells x 50 layers) before pruning.

@@ -2,6 +2,8 @@
 // simulated sonar track, about 5,300 steps, with the thesis-binary model. Memory must stay flat
 // (stats.csv's rss_mb), and the ancestry tree minimal (<= 2P - 1 nodes) at every step.
 
+#include "tests/app/Sanitized.h"
+
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -20,17 +22,7 @@ namespace {
 
 const std::string kSource = DPSLAM_SOURCE_DIR;
 
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kAsan = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr bool kAsan = true;
-#else
-constexpr bool kAsan = false;
-#endif
-#else
-constexpr bool kAsan = false;
-#endif
+using dpslam::test::kAsan;
 
 int sh(const std::string& cmd) {
   const int status = std::system(cmd.c_str());

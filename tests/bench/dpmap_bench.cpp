@@ -272,7 +272,7 @@ void BM_ReadDpMapBatched(benchmark::State& state) {
   reportReads(state, f, reads, dpBytesPerParticle(f));
 }
 
-// As the sensor models read since 2026-12-18 (tenth session): copies, MapView::readValues.
+// As the sensor models read: copies, MapView::readValues.
 void BM_ReadDpMapValues(benchmark::State& state) {
   ReadFixture& f = ReadFixture::get(state.range(0) != 0);
   const auto& map = f.pf->map();
