@@ -10,6 +10,8 @@
 namespace dpslam::models {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
+/// A cell that stops every ray crossing it has opacity 1 / crossing: P(stop) = 1 - 1/e.
+const double kStopAtCertain = 1.0 - std::exp(-1.0);
 void require(bool ok, const std::string& what) {
   if (!ok) throw dpmap::InvalidArgument(what);
 }
@@ -225,20 +227,26 @@ void SonarConeModel::insert(const dpmap::Pose2& pose,
       });
     }
     if (arc.empty()) continue;
-    // One surface answered: the stop is shared among the arc's cells in proportion to how
-    // likely each is to be it in the map so far (Konolige 1997's use of the map to explain a
-    // reading), evenly where the map knows nothing.
+    // The reading says that the cone met a surface at its range, and each ray that reached
+    // a surface stopped there. One ray answered first: the one ending in cell i with
+    // probability w_i / sum w, w_i its cell's prior of stopping a ray that reaches it (from
+    // the particle's map, scaled so that a cell stopping every ray is certain; from
+    // unknown_stop_per_m where the map knows nothing). That ray stopped for sure, every other
+    // ray with its prior (Konolige 1997's use of the map to explain a reading). The stop a cell
+    // gets is then first_i + (1 - first_i) w_i: a wall seen square-on soon stops every ray of
+    // the arc, while a phantom on the arc keeps a share that readings crossing it clear.
     double total = 0;
     for (ArcEnd& e : arc) {
       const dpmap::PenetrationCell* v = map.before(e.cell);
       const double opacity = v && v->d_m > 0 ? v->h / v->d_m : o_.unknown_stop_per_m;
-      e.weight = 1.0 - std::exp(-o_.resolution_m * opacity);
+      e.weight = std::min(1.0, (1.0 - std::exp(-e.length_m * opacity)) / kStopAtCertain);
       total += e.weight;
     }
     for (ArcEnd& e : arc) {
       Sum& sum = sums.at(e.cell);
       sum.d_m += e.length_m;
-      sum.h += total > 0 ? e.weight / total : 1.0 / static_cast<double>(arc.size());
+      const double first = total > 0 ? e.weight / total : 1.0 / static_cast<double>(arc.size());
+      sum.h += first + (1.0 - first) * e.weight;
     }
   }
   addPenetrationDeltas(sums, map);

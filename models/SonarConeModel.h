@@ -14,10 +14,12 @@
 ///    writes free space beyond `no_return_free_m` (default nothing).
 ///  - Insertion (the forward model turned into counts, Thrun 2003): every ray across the cone
 ///    is free up to the range minus `free_margin_sigmas` sigma (nothing in the cone was nearer),
-///    and one stop is shared among the rays' ends on the arc at the range, in proportion to how
-///    likely the particle's map makes each end cell to be a surface (evenly where it knows
-///    nothing; Konolige 1997). Stops put on arc cells that are not on a surface are cleared
-///    by other readings that cross them. Rays are spaced at most one cell apart at the range.
+///    and the rays' ends on the arc at the range share what the reading says of them: one ray
+///    answered first and stopped for sure (which one, in proportion to how likely the
+///    particle's map makes its end cell to be a surface; Konolige 1997), and each other ray
+///    stopped with that likelihood. A wall seen square-on soon stops every ray of the arc;
+///    stops put on arc cells that are not on a surface are cleared by other readings that
+///    cross them. Rays are spaced at most one cell apart at the range.
 ///  - A reading that the particle's map explains as an outlier is not written into that map:
 ///    crosstalk, multipath and the far echo heard past a smooth wall the cone met at a grazing
 ///    angle would otherwise free a whole cone through walls the map already holds. The

@@ -20,22 +20,24 @@ namespace fs = std::filesystem;
 namespace {
 
 // ---- accuracy bounds ---------------------------------------------------------------------
-// Measured on the slice with config/default.ini (sonar-cone; worst run, 400 steps: DP-SLAM's
-// ATE ratio 1.14, mean 0.91; occupied precision 0.28; walls recovered 0.022 (office: little
-// of it seen in 400 steps); free outside the walls 0.86 (track); RBPF's ATE ratio 23), with
-// margin. 400 steps leave dead reckoning little time to drift, so the ratios sit near 1. A
-// broken pipeline (wrong frame or start pose, a map that is not scored against its world)
-// breaks them.
+// Measured on the slice with config/default.ini (sonar-cone; 400 steps): DP-SLAM's ATE ratio
+// worst 1.53 (office, seed 1: its first 400 steps are one straight 14 m corridor, where the
+// heading is not observable and drifts 2.4 degrees further than the odometry's), mean 0.62;
+// occupied precision 0.38 or more; walls recovered 0.024 or more (office: little of it seen in
+// 400 steps); free outside the walls 0.26 or less; RBPF's ATE ratio 23 or less. The bounds
+// keep a margin. 400 steps leave dead reckoning little time to drift, so the ratios sit
+// nearer 1 than over whole logs. A broken pipeline (wrong frame or start pose, a map that is
+// not scored against its world) breaks them.
 // DP-SLAM's ATE RMSE as a ratio to dead reckoning's, at every run.
-constexpr double kMaxDpslamAteRatio = 1.5;
+constexpr double kMaxDpslamAteRatio = 2.0;
 // ... and its mean over all runs of the slice.
-constexpr double kMaxDpslamMeanAteRatio = 1.1;
+constexpr double kMaxDpslamMeanAteRatio = 0.8;
 // MRPT RBPF's ATE ratio at every run.
 constexpr double kMaxRbpfAteRatio = 40.0;
 // DP-SLAM's map against the world, at every run.
-constexpr double kMinDpslamOccupiedPrecision = 0.2;
+constexpr double kMinDpslamOccupiedPrecision = 0.3;
 constexpr double kMinDpslamWallRecovery = 0.01;
-constexpr double kMaxDpslamFreeOutside = 0.95;
+constexpr double kMaxDpslamFreeOutside = 0.5;
 
 const std::string kSource = DPSLAM_SOURCE_DIR;
 

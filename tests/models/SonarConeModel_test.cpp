@@ -1,5 +1,6 @@
 // The sonar cone model: the reading is the nearest stop among the cone's rays, silence is no
-// evidence, the insert frees the cone's inside and shares one stop over the arc by the map.
+// evidence, the insert frees the cone's inside and stops the cone's rays at the arc as the map
+// explains the reading.
 
 #include "models/SonarConeModel.h"
 #include "dpmap/DPMap.h"
@@ -124,16 +125,29 @@ TEST(SonarConeModel, SilenceIsNoEvidence) {
   });
 }
 
-TEST(SonarConeModel, InsertFreesTheConeAndSharesOneStopOverTheArc) {
+/// Writes `times` readings of `range` from the origin along +x into the root of `map`.
+void insertReadings(dpmap::DPMap<dpmap::PenetrationCell>& map, dpmap::NodeId root, double range,
+                    int times) {
+  const RangeScanData scan = oneSonar(range);
+  for (int i = 0; i < times; ++i) {
+    {
+      dpmap::NodeMapUpdate<dpmap::PenetrationCell> update(map, root);
+      SonarConeModel(options(), scan).insert({0, 0, 0}, update);
+    }
+    map.indexWrites();
+  }
+}
+
+/// P(a ray crossing the whole cell stops in it): 1 - exp(-res h / d).
+double stopAcrossCell(const dpmap::PenetrationCell& v) {
+  return v.d_m > 0 ? 1.0 - std::exp(-kRes * v.h / v.d_m) : 0.0;
+}
+
+TEST(SonarConeModel, InsertFreesTheConeAndStopsItsRaysAtTheArc) {
   dpmap::DPMap<dpmap::PenetrationCell> map;
   const dpmap::NodeId root = map.tree().addRoot({0, 0, 0});
-  const RangeScanData scan = oneSonar(2.0);
   const SonarConeOptions o = options();
-  {
-    dpmap::NodeMapUpdate<dpmap::PenetrationCell> update(map, root);
-    SonarConeModel(o, scan).insert({0, 0, 0}, update);
-  }
-  map.indexWrites();
+  insertReadings(map, root, 2.0, 1);
   double h = 0;
   std::size_t arc = 0;
   map.cells().forEachCell([&](dpmap::CellIndex c, const auto&) {
@@ -147,14 +161,51 @@ TEST(SonarConeModel, InsertFreesTheConeAndSharesOneStopOverTheArc) {
     EXPECT_GT(v->d_m, 0.0f);
     if (v->h > 0) {
       EXPECT_NEAR(r, 2.0, 1.5 * kRes);  // stops only on the arc
+      // On a map that knows nothing, no arc cell is claimed as a surface by one reading.
+      EXPECT_LT(stopAcrossCell(*v), 0.2);
       h += v->h;
       ++arc;
     } else {
       EXPECT_LT(r, 2.0 - o.free_margin_sigmas * o.sigma_m + 1.5 * kRes);  // free inside
     }
   });
-  EXPECT_NEAR(h, 1.0, 1e-5);  // one echo, one stop
-  EXPECT_GE(arc, 15u);        // 25° at 2 m: 0.87 m of arc, one cell apart
+  // One ray answered and stopped for sure; the others stopped as likely as unknown cells
+  // stop a ray (unknown_stop_per_m over a cell: about 0.04 of a ray each).
+  EXPECT_GT(h, 1.3);
+  EXPECT_LT(h, 1.0 + 0.06 * static_cast<double>(arc));
+  EXPECT_GE(arc, 15u);  // 25° at 2 m: 0.87 m of arc, one cell apart
+}
+
+TEST(SonarConeModel, AWallSeenSquareOnStopsEveryRayOfTheArc) {
+  // The same reading again and again, as from a robot standing before a wall: every cell of
+  // the arc is a surface. One stop shared over the ~20 arc cells would leave each stopping a
+  // ray that crosses it with probability about 0.05, however often the wall answered.
+  dpmap::DPMap<dpmap::PenetrationCell> map;
+  const dpmap::NodeId root = map.tree().addRoot({0, 0, 0});
+  insertReadings(map, root, 2.0, 30);
+  std::size_t arc = 0;
+  map.cells().forEachCell([&](dpmap::CellIndex c, const auto&) {
+    const dpmap::PenetrationCell* v = map.read(root, c);
+    ASSERT_NE(v, nullptr);
+    if (!(v->h > 0)) return;
+    ++arc;
+    EXPECT_GT(stopAcrossCell(*v), 0.5) << c.x << " " << c.y;
+  });
+  EXPECT_GE(arc, 15u);
+}
+
+TEST(SonarConeModel, AnArcCellSeenFreeIsNotStopped) {
+  // Rays crossed the arc 5° off the axis out to 3 m: that cell is free, and a reading at 2 m
+  // came from the rest of the arc.
+  Fixture f;
+  const double a = 5 * kPi / 180;
+  for (int i = 0; i < 5; ++i) f.freeRay(a, 3.0);
+  const dpmap::CellIndex seen = f.grid.cellOf(2.0 * std::cos(a), 2.0 * std::sin(a));
+  f.map.indexWrites();
+  insertReadings(f.map, f.root, 2.0, 3);
+  const dpmap::PenetrationCell* v = f.map.read(f.root, seen);
+  ASSERT_NE(v, nullptr);
+  EXPECT_EQ(v->h, 0.0f);
 }
 
 TEST(SonarConeModel, TheMapSaysWhichArcCellAnswered) {
