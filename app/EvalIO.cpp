@@ -59,6 +59,14 @@ std::vector<StampedPose> parseTumTrajectory(const std::string& text, const std::
     if (!(std::abs(norm - 1.0) <= 1e-3))
       throw UserError(origin + ":" + std::to_string(n) +
                       ": quaternion is not of unit length (|q| = " + Json::number(norm) + ")");
+    // Farther than a million kilometres is no robot's path, and the squares of such
+    // coordinates overflow the error statistics (an ATE of "n/a").
+    constexpr double kMaxCoordinateM = 1e9;
+    for (int c = 1; c <= 3; ++c)
+      if (!(std::abs(v[c]) <= kMaxCoordinateM))
+        throw UserError(origin + ":" + std::to_string(n) + ": column " + std::to_string(c + 1) +
+                        " is " + Json::number(v[c]) +
+                        " m, beyond the 1e9 m a trajectory may reach");
     if (!out.empty() && !(v[0] > out.back().t_s))
       throw UserError(origin + ":" + std::to_string(n) + ": timestamp " + Json::number(v[0]) +
                       " is not after the previous one (timestamps must increase)");

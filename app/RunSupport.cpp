@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 namespace dpslam {
 namespace fs = std::filesystem;
@@ -233,6 +234,14 @@ RunSetup validateRunConfig(Config& cfg, const std::string& config_path) {
       throw UserError(cfg.where("filter", "initial_pose") +
                       ": the position is too far from the origin for the map's cell indices "
                       "at this resolution");
+  }
+  const double map_res = std::min(s.sensor_opts.resolution_m, s.high_sensor_opts.resolution_m);
+  if (s.export_resolution_m > 0 && s.export_resolution_m < map_res * (1 - 1e-9)) {
+    std::ostringstream m;
+    m << cfg.where("output", "export_resolution_m") << ": " << s.export_resolution_m
+      << " m is finer than the map's cells (" << map_res
+      << " m): an export cannot add detail (0 = the map's cells)";
+    throw UserError(m.str());
   }
   checkFilterMemory(s.filter, s.limits, cfg.where("filter", "particles"));
   if (s.mode == "hierarchical") {

@@ -339,4 +339,31 @@ TEST(HostileInput, SetErrorNamesTheSetNotTheConfigFile) {
   fs::remove_all(dir);
 }
 
+TEST(HostileInput, ExportFinerThanTheMapIsRefused) {
+  // It was exported at the map's own cells without a word (issue 30, item 14).
+  const fs::path dir = tempDir("export_finer");
+  for (const char* v : {"0.01", "1e-6"}) {
+    const Result r = runDpslam(
+        shortRun(dir / "out", {"--set", std::string("output.export_resolution_m=") + v}), dir);
+    expectRefused(r, {"[output] export_resolution_m: ", "finer than the map's cells (0.05 m)"});
+    EXPECT_FALSE(fs::exists(dir / "out")) << r.err;
+  }
+  // A coarser export is accepted.
+  const Result ok =
+      runDpslam(shortRun(dir / "out", {"--set", "output.export_resolution_m=0.1"}), dir);
+  EXPECT_EQ(ok.code, 0) << ok.err;
+  fs::remove_all(dir);
+}
+
+TEST(HostileInput, EvalCoordinatesBeyondAnyPathAreRefused) {
+  // 1e308 m gave an ATE of "n/a" and exit 0 (issue 30, item 15): the squares overflow.
+  const fs::path dir = tempDir("eval_huge");
+  const std::string traj = (dir / "traj.tum").string(), gt = (dir / "gt.tum").string();
+  std::ofstream(traj) << "1 0 0 0 0 0 0 1\n2 1e308 0 0 0 0 0 1\n";
+  std::ofstream(gt) << "1 0 0 0 0 0 0 1\n2 1 0 0 0 0 0 1\n";
+  expectRefused(runDpslam({"eval", "--traj", traj, "--gt", gt}, dir),
+                {traj + ":2: column 2 is 1e+308 m"});
+  fs::remove_all(dir);
+}
+
 }  // namespace
