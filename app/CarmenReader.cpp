@@ -2,6 +2,7 @@
 
 #include "app/Config.h"
 #include "app/FileUtil.h"
+#include "app/Json.h"
 
 #include <algorithm>
 #include <cmath>
@@ -83,6 +84,15 @@ class CarmenParser {
  private:
   [[noreturn]] void fail(const std::string& what) const {
     throw UserError(logio::where(path_, line_no_) + what);
+  }
+
+  /// A scan's time: after the previous scan's, or the trajectories (one pose per scan, stamped
+  /// with it) could not be written nor scored.
+  double scanTime(double t) const {
+    if (!steps_.empty() && !(t > steps_.back().timestamp_s))
+      fail("ipc_timestamp " + Json::number(t) + " is not after the previous scan's (" +
+           Json::number(steps_.back().timestamp_s) + "): scan timestamps must increase");
+    return t;
   }
 
   double number(const std::vector<std::string_view>& f, std::size_t i, const char* what) const {
@@ -180,7 +190,7 @@ class CarmenParser {
     const dpmap::Pose2 odom = pose(f, n + 5, "odom_x odom_y odom_theta");
     scan.sensor_pose = odom.between(laser_pose);
     step.odometry = odom;
-    step.timestamp_s = number(f, n + 8, "ipc_timestamp");
+    step.timestamp_s = scanTime(number(f, n + 8, "ipc_timestamp"));
     steps_.push_back(std::move(step));
     logio::checkMemory(path_, steps_.size(), opt_);
   }
@@ -213,7 +223,7 @@ class CarmenParser {
     const dpmap::Pose2 robot = pose(f, k + 3, "robot_x robot_y robot_theta");
     scan.sensor_pose = robot.between(laser_pose);
     step.odometry = robot;
-    step.timestamp_s = number(f, k + 11, "ipc_timestamp");
+    step.timestamp_s = scanTime(number(f, k + 11, "ipc_timestamp"));
     steps_.push_back(std::move(step));
     logio::checkMemory(path_, steps_.size(), opt_);
   }

@@ -222,6 +222,13 @@ TEST_F(CarmenTest, MalformedLinesAreErrorsWithFileAndLine) {
   expectError("ODOM 1 2 zz 0 0 0 100.0 host 100.0\n", 1, "not a number");
   expectError("ROBOTLASER1 0 -1 2 0.5 10 0.01 0 3 1 2\n", 1, "ROBOTLASER1");
   expectError("PARAM robot_front_laser_max -3 1 h 1\n", 1, "robot_front_laser_max");
+  // Scan times going back (a reversed log, or 0.0 midway) or standing still: the trajectories
+  // have one pose per scan, stamped with it (issue 30, item 10).
+  const std::string at = "1.0 2.0 3.0 1 2 0 1 2 0 ";
+  expectError(flaser(at + "100.0 host 100.0") + flaser(at + "0.0 host 0.0"), 2,
+              "ipc_timestamp 0 is not after the previous scan's (100): scan timestamps must");
+  expectError(flaser(at + "100.0 host 100.0") + kOdom + flaser(at + "100.0 host 100.0"), 3,
+              "ipc_timestamp 100 is not after");
 }
 
 TEST_F(CarmenTest, LogWithoutRangeDataIsAnError) {
@@ -232,22 +239,22 @@ TEST_F(CarmenTest, LogWithoutRangeDataIsAnError) {
 
 TEST_F(CarmenTest, InterpolationBetweenOdomLines) {
   const std::string p = write("interp.clf",
+                              "FLASER 3 1 1 1 9 9 9 9 9 9 9.0 h 9.0\n"
                               "ODOM 0 0 3.0 0 0 0 10.0 h 10.0\n"
                               "FLASER 3 1 1 1 9 9 9 9 9 9 10.25 h 10.25\n"
                               "ODOM 1 2 -3.0 0 0 0 11.0 h 11.0\n"
                               "FLASER 3 1 1 1 9 9 9 9 9 9 11.0 h 11.0\n"
-                              "FLASER 3 1 1 1 9 9 9 9 9 9 12.0 h 12.0\n"
-                              "FLASER 3 1 1 1 9 9 9 9 9 9 9.0 h 9.0\n");
+                              "FLASER 3 1 1 1 9 9 9 9 9 9 12.0 h 12.0\n");
   const Log log = readCarmen(p, LogReadOptions{});
   ASSERT_EQ(log.steps.size(), 4u);
-  EXPECT_DOUBLE_EQ(log.steps[0].odometry.x_m, 0.25);
-  EXPECT_DOUBLE_EQ(log.steps[0].odometry.y_m, 0.5);
+  EXPECT_DOUBLE_EQ(log.steps[0].odometry.x_m, 0.0);  // before the first: hold the first
+  EXPECT_DOUBLE_EQ(log.steps[1].odometry.x_m, 0.25);
+  EXPECT_DOUBLE_EQ(log.steps[1].odometry.y_m, 0.5);
   // Heading along the shorter arc: 3.0 -> -3.0 crosses pi.
   const double dtheta = 2 * kPi - 6.0;
-  EXPECT_NEAR(log.steps[0].odometry.theta_rad, 3.0 + 0.25 * dtheta, 1e-12);
-  EXPECT_DOUBLE_EQ(log.steps[1].odometry.x_m, 1.0);  // exactly at an ODOM line
-  EXPECT_DOUBLE_EQ(log.steps[2].odometry.x_m, 1.0);  // after the last: hold the last
-  EXPECT_DOUBLE_EQ(log.steps[3].odometry.x_m, 0.0);  // before the first: hold the first
+  EXPECT_NEAR(log.steps[1].odometry.theta_rad, 3.0 + 0.25 * dtheta, 1e-12);
+  EXPECT_DOUBLE_EQ(log.steps[2].odometry.x_m, 1.0);  // exactly at an ODOM line
+  EXPECT_DOUBLE_EQ(log.steps[3].odometry.x_m, 1.0);  // after the last: hold the last
 }
 
 // The full benchmark logs, from ../shared beside the repository (CI only).
