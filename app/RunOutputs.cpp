@@ -3,10 +3,37 @@
 #include "app/Config.h"
 #include "app/FileUtil.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 
 namespace dpslam {
 namespace fs = std::filesystem;
+
+namespace {
+/// Takes the exclusive lock of `dir` (its file .dpslam.lock) for the rest of the process, or
+/// refuses the run: two runs writing into one folder would remove and rename each other's
+/// outputs. The lock ends with the process, however it ends.
+void lockOutputFolder(const std::string& dir) {
+  const std::string path = (fs::path(dir) / ".dpslam.lock").string();
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+  if (fd < 0)
+    throw UserError(path + ": cannot open the output folder's lock: " + std::strerror(errno));
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int e = errno;
+    ::close(fd);
+    if (e == EWOULDBLOCK)
+      throw UserError(dir +
+                      ": another dpslam run is writing into this folder; wait for it to end or "
+                      "give another --out");
+    throw UserError(path + ": cannot lock the output folder: " + std::strerror(e));
+  }
+  // fd stays open on purpose: closing it would release the lock.
+}
+}  // namespace
 
 const std::vector<std::string>& runOutputFiles() {
   static const std::vector<std::string> files = {"trajectory.tum", "trajectory_filtered.tum",
@@ -21,6 +48,7 @@ const std::vector<std::string>& runOutputFiles() {
 void beginRunOutputs(const std::string& dir, const Json& summary,
                      const std::string& effective_ini) {
   ensureDirectory(dir);
+  lockOutputFolder(dir);
   // summary.json first: from here on the folder says this run has not completed.
   writeFileAtomic((fs::path(dir) / "summary.json").string(), summary.dump());
   writeFileAtomic((fs::path(dir) / "config.ini").string(), effective_ini);

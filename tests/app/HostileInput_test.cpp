@@ -366,4 +366,31 @@ TEST(HostileInput, EvalCoordinatesBeyondAnyPathAreRefused) {
   fs::remove_all(dir);
 }
 
+TEST(HostileInput, ASecondRunIntoTheSameOutIsRefusedWhileTheFirstWrites) {
+  // The second run used to exit 0, and the first then failed renaming its outputs and wrote
+  // "failed" over the second's result (issue 30, item 6).
+  const fs::path dir = tempDir("two_writers");
+  const fs::path out = dir / "out";
+  fs::create_directories(dir / "first");
+  Result first;
+  std::thread t([&] {
+    first = runDpslam({"run", kDefault, "--set", "input.max_steps=300", "--set",
+                       "output.progress=off", "--out", out.string()},
+                      dir / "first");
+  });
+  // Until the first run has started writing (its summary.json says it is running).
+  const auto t0 = std::chrono::steady_clock::now();
+  while (slurp(out / "summary.json").find("\"running\"") == std::string::npos &&
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30))
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  const Result second = runDpslam(shortRun(out, {}), dir);
+  t.join();
+  expectRefused(second, {out.string() + ": another dpslam run is writing into this folder"});
+  EXPECT_EQ(first.code, 0) << first.err;
+  EXPECT_NE(slurp(out / "summary.json").find("\"completed\""), std::string::npos);
+  // Once the first has ended, the folder is free again.
+  EXPECT_EQ(runDpslam(shortRun(out, {}), dir).code, 0);
+  fs::remove_all(dir);
+}
+
 }  // namespace
