@@ -6,7 +6,7 @@ add_library(dpslam_fuzz_targets ${DPSLAM_FUZZ_SOURCES} FuzzSupport.cpp)
 target_link_libraries(dpslam_fuzz_targets PUBLIC dpslam_app PRIVATE dpslam_warnings)
 
 if(DPSLAM_BUILD_FUZZERS)
-  foreach(name carmen dpslam_log rawlog detect tum relations config experiment)
+  foreach(name carmen dpslam_log rawlog detect tum relations config set experiment)
     add_executable(fuzz_${name} libfuzzer_main.cpp)
     target_compile_definitions(fuzz_${name} PRIVATE DPSLAM_FUZZ_TARGET="${name}")
     target_link_libraries(fuzz_${name} PRIVATE dpslam_fuzz_targets dpslam_warnings)

@@ -27,7 +27,7 @@ struct Target {
   TargetFn fn;
 };
 
-/// carmen, dpslam_log, rawlog, detect, tum, relations, config, experiment.
+/// carmen, dpslam_log, rawlog, detect, tum, relations, config, set, experiment.
 const std::vector<Target>& targets();
 /// The target named `name`, or nullptr.
 const Target* findTarget(const std::string& name);
@@ -38,6 +38,7 @@ void rawlog(const uint8_t* data, std::size_t size);
 void detect(const uint8_t* data, std::size_t size);
 void tum(const uint8_t* data, std::size_t size);
 void relations(const uint8_t* data, std::size_t size);
+void set(const uint8_t* data, std::size_t size);
 void config(const uint8_t* data, std::size_t size);
 void experiment(const uint8_t* data, std::size_t size);
 

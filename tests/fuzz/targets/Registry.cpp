@@ -3,10 +3,15 @@
 namespace dpslam::fuzz {
 
 const std::vector<Target>& targets() {
-  static const std::vector<Target> t = {{"carmen", carmen}, {"dpslam_log", dpslamLog},
-                                        {"rawlog", rawlog}, {"detect", detect},
-                                        {"tum", tum},       {"relations", relations},
-                                        {"config", config}, {"experiment", experiment}};
+  static const std::vector<Target> t = {{"carmen", carmen},
+                                        {"dpslam_log", dpslamLog},
+                                        {"rawlog", rawlog},
+                                        {"detect", detect},
+                                        {"tum", tum},
+                                        {"relations", relations},
+                                        {"config", config},
+                                        {"set", set},
+                                        {"experiment", experiment}};
   return t;
 }
 
