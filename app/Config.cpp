@@ -41,6 +41,45 @@ std::string stripComment(const std::string& v) {
   return trim(v.substr(0, cut));
 }
 
+}  // namespace
+
+std::string printableMessage(const std::string& text) {
+  std::string out;
+  out.reserve(std::min(text.size(), kMaxMessageBytes) + 16);
+  const auto byte = [&](std::size_t i) { return static_cast<unsigned char>(text[i]); };
+  const auto escape = [&](unsigned char b) {
+    static const char* hex = "0123456789abcdef";
+    out += "\\x";
+    out += hex[b >> 4];
+    out += hex[b & 15];
+  };
+  std::size_t i = 0;
+  for (; i < text.size() && out.size() < kMaxMessageBytes; ++i) {
+    const unsigned char b = byte(i);
+    if (b >= 0x20 && b < 0x7f) {
+      out += static_cast<char>(b);
+      continue;
+    }
+    // A whole UTF-8 sequence (2-4 bytes, no overlong lead bytes) is kept as it is.
+    const std::size_t n = b >= 0xc2 && b <= 0xdf   ? 2
+                          : b >= 0xe0 && b <= 0xef ? 3
+                          : b >= 0xf0 && b <= 0xf4 ? 4
+                                                   : 0;
+    bool whole = n > 0 && i + n <= text.size();
+    for (std::size_t k = 1; whole && k < n; ++k) whole = (byte(i + k) & 0xc0) == 0x80;
+    if (whole) {
+      out.append(text, i, n);
+      i += n - 1;
+    } else {
+      escape(b);
+    }
+  }
+  if (i < text.size()) out += " ... (" + std::to_string(text.size()) + " bytes in all)";
+  return out;
+}
+
+namespace {
+
 /// 'text', cut to 80 characters, for error messages (one line: no control characters).
 std::string quoted(const std::string& text) {
   std::string q;

@@ -393,4 +393,28 @@ TEST(HostileInput, ASecondRunIntoTheSameOutIsRefusedWhileTheFirstWrites) {
   fs::remove_all(dir);
 }
 
+TEST(HostileInput, ErrorsQuoteRawBytesEscapedAndCutLongValues) {
+  // Errors echoed control characters, ESC, NUL (which cut the message off), bytes that are not
+  // UTF-8, and a value of any length in full (issue 30, item 16).
+  const fs::path dir = tempDir("raw_bytes");
+  const std::string gt = (dir / "gt.tum").string(), traj = (dir / "traj.tum").string();
+  std::ofstream(gt) << "1 0 0 0 0 0 0 1\n2 1 0 0 0 0 0 1\n";
+  std::ofstream(traj, std::ios::binary) << "1 0 0 0 0 0 0 1\n"
+                                        << std::string("2 0 0\x1b\x00\xff\x07 0 0 0 0 1\n", 20);
+  const Result r = runDpslam({"eval", "--traj", traj, "--gt", gt}, dir);
+  expectRefused(r, {traj + ":2: column 3 '0\\x1b\\x00\\xff\\x07' is not a number"});
+  for (const char c : r.err) EXPECT_TRUE(c == '\n' || (c >= 0x20 && c < 0x7f)) << r.err;
+  // Valid UTF-8 is kept.
+  const std::string cfg = (dir / "utf8.ini").string();
+  std::ofstream(cfg) << "[input]\nlog = m\xc3\xa4p.rawlog\n";
+  expectRefused(runDpslam({"run", cfg, "--out", (dir / "out").string()}, dir),
+                {"m\xc3\xa4p.rawlog: no such file"});
+  // A 100 kB value is cut, saying how long the message was.
+  const Result big = runDpslam(
+      shortRun(dir / "out", {"--set", "filter.particles=" + std::string(100000, 'a')}), dir);
+  expectRefused(big, {"[filter] particles: ", " bytes in all)"});
+  EXPECT_LT(big.err.size(), 2200u);
+  fs::remove_all(dir);
+}
+
 }  // namespace
