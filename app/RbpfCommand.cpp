@@ -13,6 +13,7 @@
 #include "app/MapWriters.h"
 #include "app/Rbpf.h"
 #include "app/RbpfMrpt.h"
+#include "app/RunOutputs.h"
 #include "app/RunSupport.h"
 #include "app/TrajectoryIO.h"
 
@@ -119,6 +120,7 @@ int rbpfCommand(const Args& args) {
   applyVirtualSonar(s.run, log);
   resolveSensor(s.run, log);
   ensureDirectory(s.run.out_dir);
+  lockOutputFolder(s.run.out_dir);
 
   using Clock = std::chrono::steady_clock;
   const auto t_start = Clock::now();

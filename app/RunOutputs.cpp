@@ -13,10 +13,6 @@
 namespace dpslam {
 namespace fs = std::filesystem;
 
-namespace {
-/// Takes the exclusive lock of `dir` (its file .dpslam.lock) for the rest of the process, or
-/// refuses the run: two runs writing into one folder would remove and rename each other's
-/// outputs. The lock ends with the process, however it ends.
 void lockOutputFolder(const std::string& dir) {
   const std::string path = (fs::path(dir) / ".dpslam.lock").string();
   const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
@@ -33,7 +29,6 @@ void lockOutputFolder(const std::string& dir) {
   }
   // fd stays open on purpose: closing it would release the lock.
 }
-}  // namespace
 
 const std::vector<std::string>& runOutputFiles() {
   static const std::vector<std::string> files = {"trajectory.tum", "trajectory_filtered.tum",

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -414,6 +415,29 @@ TEST(HostileInput, ErrorsQuoteRawBytesEscapedAndCutLongValues) {
       shortRun(dir / "out", {"--set", "filter.particles=" + std::string(100000, 'a')}), dir);
   expectRefused(big, {"[filter] particles: ", " bytes in all)"});
   EXPECT_LT(big.err.size(), 2200u);
+  fs::remove_all(dir);
+}
+
+TEST(HostileInput, RunAndRbpfRefuseAFolderAnotherProcessHoldsLocked) {
+  // The lock is the folder's .dpslam.lock, held here as a running writer would hold it.
+  const fs::path dir = tempDir("held_lock");
+  const fs::path out = dir / "out";
+  fs::create_directories(out);
+  const int fd = ::open((out / ".dpslam.lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+  const std::string says = out.string() + ": another dpslam run is writing into this folder";
+  expectRefused(runDpslam(shortRun(out, {}), dir), {says});
+  const std::string cfg = (dir / "rbpf.ini").string();
+  std::ofstream(cfg) << "[input]\nlog = " << kSource << "/datasets/track/track.rawlog\n"
+                     << "max_steps = 5\n[rbpf]\nmrpt_config = "
+                     << "/usr/share/mrpt/config_files/rbpf-slam/gridmapping_optimal_sampling.ini\n"
+                     << "[motion]\nmodel = thrun\n";
+  expectRefused(runDpslam({"rbpf", cfg, "--out", out.string()}, dir), {says});
+  EXPECT_FALSE(fs::exists(out / "summary.json"));
+  ::close(fd);  // released: both run
+  EXPECT_EQ(runDpslam({"rbpf", cfg, "--out", out.string()}, dir).code, 0);
+  EXPECT_EQ(runDpslam(shortRun(out, {}), dir).code, 0);
   fs::remove_all(dir);
 }
 
