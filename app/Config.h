@@ -19,14 +19,14 @@ class CConfigFileMemory;
 
 namespace dpslam {
 
-/// A user-facing error: printed as one line by main, exit code 1.
 /// `text` as one printable line: control characters, NUL and bytes that are not UTF-8 shown
 /// as \xNN, and text longer than kMaxMessageBytes cut, saying how long it was.
 std::string printableMessage(const std::string& text);
 constexpr std::size_t kMaxMessageBytes = 2000;
 
-/// An error the user can fix: one line, naming the file (and line or key) it is about. Input
-/// quoted in it cannot break the line or the terminal (printableMessage).
+/// A user-facing error, printed as one line by main (exit code 1), naming the file (and line
+/// or key) it is about. Input quoted in it cannot break the line or the terminal
+/// (printableMessage).
 struct UserError : std::runtime_error {
   explicit UserError(const std::string& what) : std::runtime_error(printableMessage(what)) {}
 };

@@ -1,5 +1,6 @@
 #include "app/RunSupport.h"
 
+#include "app/Json.h"
 #include "app/LogReader.h"
 #include "app/SimulateConfig.h"
 #include "app/VirtualSonar.h"
@@ -8,7 +9,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 
 namespace dpslam {
 namespace fs = std::filesystem;
@@ -237,11 +237,10 @@ RunSetup validateRunConfig(Config& cfg, const std::string& config_path) {
   }
   const double map_res = std::min(s.sensor_opts.resolution_m, s.high_sensor_opts.resolution_m);
   if (s.export_resolution_m > 0 && s.export_resolution_m < map_res * (1 - 1e-9)) {
-    std::ostringstream m;
-    m << cfg.where("output", "export_resolution_m") << ": " << s.export_resolution_m
-      << " m is finer than the map's cells (" << map_res
-      << " m): an export cannot add detail (0 = the map's cells)";
-    throw UserError(m.str());
+    throw UserError(cfg.where("output", "export_resolution_m") + ": " +
+                    Json::number(s.export_resolution_m) + " m is finer than the map's cells (" +
+                    Json::number(map_res) +
+                    " m): an export cannot add detail (0 = the map's cells)");
   }
   checkFilterMemory(s.filter, s.limits, cfg.where("filter", "particles"));
   if (s.mode == "hierarchical") {

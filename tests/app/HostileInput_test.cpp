@@ -388,7 +388,7 @@ TEST(HostileInput, ASecondRunIntoTheSameOutIsRefusedWhileTheFirstWrites) {
   t.join();
   expectRefused(second, {out.string() + ": another dpslam run is writing into this folder"});
   EXPECT_EQ(first.code, 0) << first.err;
-  EXPECT_NE(slurp(out / "summary.json").find("\"completed\""), std::string::npos);
+  EXPECT_NE(slurp(out / "summary.json").find("\"status\": \"completed\""), std::string::npos);
   // Once the first has ended, the folder is free again.
   EXPECT_EQ(runDpslam(shortRun(out, {}), dir).code, 0);
   fs::remove_all(dir);
