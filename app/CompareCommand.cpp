@@ -70,8 +70,9 @@ config/compare-malaga.ini, which document every key):
             seed and initial_pose default to [filter]'s; split_sonar (true): one
             CObservationRange per sonar; progress
   [groundtruth]
-            trajectory = TUM file, relations = Kuemmerle relations file, final_pose =
-            'x_m y_m theta_rad' (reference pose at the end of the log), map = PNG with
+            trajectory = TUM or MRPT 't x y phi' file, relations = Kuemmerle
+            relations file, final_pose = 'x_m y_m theta_rad' (reference pose at
+            the end of the log), map = PNG with
             map_resolution_m and map_origin_m 'x y' (lower-left corner); tolerance_s
             (0.01), relations_tolerance_s (0.001), max_relation_dt_s, rpe_delta_s (1)
   [compare] dir (out/<config name>), title
@@ -196,7 +197,7 @@ int compareCommand(const Args& args) {
                                 c.gt.map_origin_y_m);
     std::vector<dpmap::Pose2> gt_path;
     if (!c.gt.trajectory.empty()) {
-      const auto g = readTumTrajectory(c.gt.trajectory);
+      const auto g = readTrajectoryFile(c.gt.trajectory).poses;
       const double t_end = log.steps.back().timestamp_s + c.gt.tolerance_s;
       for (const auto& p : g)
         if (p.t_s <= t_end) gt_path.push_back(p.pose);

@@ -27,17 +27,23 @@ const char* const kHelp =
     R"(usage: dpslam eval [options]
 
 Scores a SLAM result against ground truth. Give at least one of:
-  --traj EST.tum --gt GT.tum            absolute and relative trajectory error
+  --traj EST.tum --gt GT                absolute and relative trajectory error
   --traj EST.tum --relations F.relations
                                         Kuemmerle et al. 2009 relation error
   --map MAP.png --gt-map WORLD.png      occupancy map quality
-(--gt and --relations may be given together). Trajectories are TUM files
-'t x y z qx qy qz qw' (heading = yaw of the quaternion); '.gz' files are read
-transparently. Results are printed as a table; --json writes them as JSON too.
+(--gt and --relations may be given together). A trajectory file is read in
+the format its column count tells, and the output names it:
+  8 columns  TUM 't x y z qx qy qz qw' (heading = yaw of the quaternion; what
+             dpslam writes)
+  4 columns  MRPT 't x y phi' (MRPT's ground truth, e.g. the simulator's
+             *.rawlog.GT.txt; t in UNIX seconds, phi in radians)
+  7 columns  MRPT 't x y z yaw pitch roll' (CPose3DInterpolator text)
+'#' and '%' start comments; '.gz' files are read transparently. Results are
+printed as a table; --json writes them as JSON too.
 
 trajectory options:
-  --traj FILE            estimated trajectory (TUM)
-  --gt FILE              ground-truth trajectory (TUM)
+  --traj FILE            estimated trajectory (TUM or MRPT text)
+  --gt FILE              ground-truth trajectory (TUM or MRPT text)
   --tolerance-s S        timestamp matching tolerance in seconds: poses match
                          their nearest neighbour in time if within S
                          (default 0.01 with --gt, 0.001 with --relations)
@@ -238,8 +244,10 @@ std::string stampRange(const std::vector<StampedPose>& p) {
 
 // ---- the three evaluations ------------------------------------------------------------------
 
-Json evalTrajectory(const EvalArgs& a, const std::vector<StampedPose>& est) {
-  const auto gt = readTumTrajectory(a.gt);
+Json evalTrajectory(const EvalArgs& a, const TrajectoryFile& est_file) {
+  const std::vector<StampedPose>& est = est_file.poses;
+  const TrajectoryFile gt_file = readTrajectoryFile(a.gt);
+  const std::vector<StampedPose>& gt = gt_file.poses;
   AteOptions ate_opt;
   ate_opt.tolerance_s = a.tolerance_s.value_or(0.01);
   ate_opt.align = a.align;
@@ -261,8 +269,9 @@ Json evalTrajectory(const EvalArgs& a, const std::vector<StampedPose>& est) {
   const RpeResult rpe = computeRpe(est, gt, rpe_opt);
   const char* unit = rpe_opt.unit == RpeDelta::Metres ? "m" : "s";
 
-  std::printf("trajectory %s (%zu poses) vs ground truth %s (%zu poses)\n", a.traj.c_str(),
-              est.size(), a.gt.c_str(), gt.size());
+  std::printf("trajectory %s (%zu poses, %s) vs ground truth %s (%zu poses, %s)\n", a.traj.c_str(),
+              est.size(), describeTrajectoryFormat(est_file.format), a.gt.c_str(), gt.size(),
+              describeTrajectoryFormat(gt_file.format));
   std::printf("  matched %zu estimated / %zu ground-truth poses within %s s; alignment: %s\n",
               ate.matched, ate.matched, Json::number(ate_opt.tolerance_s).c_str(),
               a.align ? ("x " + fmt(ate.alignment.x_m) + " m, y " + fmt(ate.alignment.y_m) +
@@ -281,6 +290,7 @@ Json evalTrajectory(const EvalArgs& a, const std::vector<StampedPose>& est) {
 
   Json j = Json::object();
   j.set("gt", a.gt)
+      .set("gt_format", describeTrajectoryFormat(gt_file.format))
       .set("tolerance_s", ate_opt.tolerance_s)
       .set("est_poses", est.size())
       .set("gt_poses", gt.size())
@@ -300,7 +310,8 @@ Json evalTrajectory(const EvalArgs& a, const std::vector<StampedPose>& est) {
   return j;
 }
 
-Json evalRelations(const EvalArgs& a, const std::vector<StampedPose>& est) {
+Json evalRelations(const EvalArgs& a, const TrajectoryFile& est_file) {
+  const std::vector<StampedPose>& est = est_file.poses;
   const auto rels = readRelations(a.relations);
   RelationsOptions opt;
   opt.tolerance_s = a.tolerance_s.value_or(0.001);
@@ -318,9 +329,11 @@ Json evalRelations(const EvalArgs& a, const std::vector<StampedPose>& est) {
                     ", t1 " + fmt(f.t1_s) + ", t2 " + fmt(f.t2_s) + "; trajectory stamps " +
                     stampRange(est) + ")");
   }
-  std::printf("relations %s: %zu relations, %zu used, %zu unmatched (tolerance %s s)",
-              a.relations.c_str(), r.relations, r.used, r.unmatched,
-              Json::number(opt.tolerance_s).c_str());
+  std::printf(
+      "trajectory %s (%zu poses, %s) vs relations %s: %zu relations, %zu used, %zu "
+      "unmatched (tolerance %s s)",
+      a.traj.c_str(), est.size(), describeTrajectoryFormat(est_file.format), a.relations.c_str(),
+      r.relations, r.used, r.unmatched, Json::number(opt.tolerance_s).c_str());
   if (a.max_relation_dt_s)
     std::printf(", %zu excluded (|t2 - t1| >= %s s)", r.excluded_dt,
                 Json::number(*a.max_relation_dt_s).c_str());
@@ -415,8 +428,10 @@ int evalCommand(const Args& args) {
   Json report = Json::object();
   report.set("command", "eval");
   if (!a.traj.empty()) {
-    const auto est = readTumTrajectory(a.traj);
-    report.set("trajectory", a.traj).set("trajectory_poses", est.size());
+    const TrajectoryFile est = readTrajectoryFile(a.traj);
+    report.set("trajectory", a.traj)
+        .set("trajectory_format", describeTrajectoryFormat(est.format))
+        .set("trajectory_poses", est.poses.size());
     Json traj_report, rel_report;
     if (!a.gt.empty()) traj_report = evalTrajectory(a, est);
     if (!a.relations.empty()) {

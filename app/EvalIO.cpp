@@ -10,12 +10,13 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <optional>
 
 namespace dpslam {
 
-std::vector<double> parseNumberLine(const std::string& line, const std::string& origin,
-                                    std::size_t line_no, std::size_t columns, const char* what) {
-  const auto where = [&] { return origin + ":" + std::to_string(line_no) + ": "; };
+namespace {
+
+std::vector<std::string> splitTokens(const std::string& line) {
   std::vector<std::string> tokens;
   std::size_t i = 0;
   while (i < line.size()) {
@@ -25,7 +26,117 @@ std::vector<double> parseNumberLine(const std::string& line, const std::string& 
     while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
     tokens.push_back(line.substr(b, i - b));
   }
-  if (tokens.empty() || tokens[0][0] == '#') return {};
+  // '#' (TUM, dpslam) and '%' (MRPT's text matrices) start comments.
+  if (!tokens.empty() && (tokens[0][0] == '#' || tokens[0][0] == '%')) tokens.clear();
+  return tokens;
+}
+
+std::string lineWhere(const std::string& origin, std::size_t line_no) {
+  return origin + ":" + std::to_string(line_no) + ": ";
+}
+
+std::size_t columnsOf(TrajectoryFormat f) {
+  switch (f) {
+    case TrajectoryFormat::Tum:
+      return 8;
+    case TrajectoryFormat::MrptPose2d:
+      return 4;
+    case TrajectoryFormat::MrptPose3d:
+      return 7;
+  }
+  return 0;
+}
+
+const char* columnNames(TrajectoryFormat f) {
+  switch (f) {
+    case TrajectoryFormat::Tum:
+      return "t x y z qx qy qz qw";
+    case TrajectoryFormat::MrptPose2d:
+      return "t x y phi";
+    case TrajectoryFormat::MrptPose3d:
+      return "t x y z yaw pitch roll";
+  }
+  return "";
+}
+
+/// The format of a file whose first data line has `columns` columns, or UserError.
+TrajectoryFormat formatOfColumns(std::size_t columns, const std::string& where) {
+  for (const auto f :
+       {TrajectoryFormat::Tum, TrajectoryFormat::MrptPose2d, TrajectoryFormat::MrptPose3d})
+    if (columnsOf(f) == columns) return f;
+  std::string hint;
+  if (columns == 6)
+    hint = "; MRPT's 'x y z yaw pitch roll' path files have no timestamps to match poses by";
+  throw UserError(where + std::to_string(columns) +
+                  " columns: not a trajectory format (8 columns TUM 't x y z qx qy qz qw', 4 "
+                  "columns MRPT 't x y phi', 7 columns MRPT 't x y z yaw pitch roll')" +
+                  hint);
+}
+
+/// The poses of `text`; `forced` fixes the format (else the first data line's columns tell it).
+TrajectoryFile parsePoses(const std::string& text, const std::string& origin,
+                          std::optional<TrajectoryFormat> forced) {
+  TrajectoryFile file;
+  std::optional<TrajectoryFormat> format = forced;
+  std::vector<StampedPose>& out = file.poses;
+  forEachLine(text, [&](const std::string& line, std::size_t n) {
+    if (!format) {
+      const auto tokens = splitTokens(line);
+      if (tokens.empty()) return;
+      format = formatOfColumns(tokens.size(), lineWhere(origin, n));
+    }
+    const auto v = parseNumberLine(line, origin, n, columnsOf(*format), columnNames(*format));
+    if (v.empty()) return;
+    StampedPose p;
+    p.t_s = v[0];
+    p.pose.x_m = v[1];
+    p.pose.y_m = v[2];
+    if (*format == TrajectoryFormat::Tum) {
+      const double qx = v[4], qy = v[5], qz = v[6], qw = v[7];
+      const double norm = std::sqrt(qx * qx + qy * qy + qz * qz + qw * qw);
+      // A non-unit quaternion usually means the columns are not in TUM order.
+      if (!(std::abs(norm - 1.0) <= 1e-3))
+        throw UserError(lineWhere(origin, n) +
+                        "quaternion is not of unit length (|q| = " + Json::number(norm) + ")");
+      // Yaw of the quaternion (atan2 makes it insensitive to the small deviation from unit
+      // length).
+      p.pose.theta_rad =
+          std::atan2(2.0 * (qw * qz + qx * qy), qw * qw + qx * qx - qy * qy - qz * qz);
+    } else {
+      const double yaw = *format == TrajectoryFormat::MrptPose2d ? v[3] : v[4];
+      p.pose.theta_rad = std::atan2(std::sin(yaw), std::cos(yaw));  // into (-pi, pi]
+    }
+    // Farther than a million kilometres is no robot's path, and the squares of such
+    // coordinates overflow the error statistics (an ATE of "n/a").
+    constexpr double kMaxCoordinateM = 1e9;
+    for (int c = 1; c <= 3; ++c) {
+      if (c == 3 && *format == TrajectoryFormat::MrptPose2d) break;  // column 4 is phi
+      if (!(std::abs(v[c]) <= kMaxCoordinateM))
+        throw UserError(lineWhere(origin, n) + "column " + std::to_string(c + 1) + " is " +
+                        Json::number(v[c]) + " m, beyond the 1e9 m a trajectory may reach");
+    }
+    if (!out.empty() && !(v[0] > out.back().t_s))
+      throw UserError(lineWhere(origin, n) + "timestamp " + Json::number(v[0]) +
+                      " is not after the previous one (timestamps must increase)");
+    out.push_back(p);
+  });
+  if (out.empty()) {
+    if (forced) throw UserError(origin + ": no poses (expected lines 't x y z qx qy qz qw')");
+    throw UserError(origin +
+                    ": no poses (expected lines 't x y z qx qy qz qw' (TUM) or 't x y phi' "
+                    "(MRPT))");
+  }
+  file.format = *format;
+  return file;
+}
+
+}  // namespace
+
+std::vector<double> parseNumberLine(const std::string& line, const std::string& origin,
+                                    std::size_t line_no, std::size_t columns, const char* what) {
+  const auto where = [&] { return lineWhere(origin, line_no); };
+  const std::vector<std::string> tokens = splitTokens(line);
+  if (tokens.empty()) return {};
   if (tokens.size() != columns)
     throw UserError(where() + "expected " + std::to_string(columns) + " columns (" + what +
                     "), got " + std::to_string(tokens.size()));
@@ -48,38 +159,28 @@ std::vector<double> parseNumberLine(const std::string& line, const std::string& 
   return values;
 }
 
+const char* describeTrajectoryFormat(TrajectoryFormat format) {
+  switch (format) {
+    case TrajectoryFormat::Tum:
+      return "TUM 't x y z qx qy qz qw'";
+    case TrajectoryFormat::MrptPose2d:
+      return "MRPT 't x y phi'";
+    case TrajectoryFormat::MrptPose3d:
+      return "MRPT 't x y z yaw pitch roll'";
+  }
+  return "unknown";
+}
+
+TrajectoryFile parseTrajectoryFile(const std::string& text, const std::string& origin) {
+  return parsePoses(text, origin, std::nullopt);
+}
+
+TrajectoryFile readTrajectoryFile(const std::string& path) {
+  return parsePoses(readTextFileMaybeGz(path), path, std::nullopt);
+}
+
 std::vector<StampedPose> parseTumTrajectory(const std::string& text, const std::string& origin) {
-  std::vector<StampedPose> out;
-  forEachLine(text, [&](const std::string& line, std::size_t n) {
-    const auto v = parseNumberLine(line, origin, n, 8, "t x y z qx qy qz qw");
-    if (v.empty()) return;
-    const double qx = v[4], qy = v[5], qz = v[6], qw = v[7];
-    const double norm = std::sqrt(qx * qx + qy * qy + qz * qz + qw * qw);
-    // A non-unit quaternion usually means the columns are not in TUM order (t x y z qx qy qz qw).
-    if (!(std::abs(norm - 1.0) <= 1e-3))
-      throw UserError(origin + ":" + std::to_string(n) +
-                      ": quaternion is not of unit length (|q| = " + Json::number(norm) + ")");
-    // Farther than a million kilometres is no robot's path, and the squares of such
-    // coordinates overflow the error statistics (an ATE of "n/a").
-    constexpr double kMaxCoordinateM = 1e9;
-    for (int c = 1; c <= 3; ++c)
-      if (!(std::abs(v[c]) <= kMaxCoordinateM))
-        throw UserError(origin + ":" + std::to_string(n) + ": column " + std::to_string(c + 1) +
-                        " is " + Json::number(v[c]) +
-                        " m, beyond the 1e9 m a trajectory may reach");
-    if (!out.empty() && !(v[0] > out.back().t_s))
-      throw UserError(origin + ":" + std::to_string(n) + ": timestamp " + Json::number(v[0]) +
-                      " is not after the previous one (timestamps must increase)");
-    StampedPose p;
-    p.t_s = v[0];
-    p.pose.x_m = v[1];
-    p.pose.y_m = v[2];
-    // Yaw of the quaternion (atan2 makes it insensitive to the small deviation from unit length).
-    p.pose.theta_rad = std::atan2(2.0 * (qw * qz + qx * qy), qw * qw + qx * qx - qy * qy - qz * qz);
-    out.push_back(p);
-  });
-  if (out.empty()) throw UserError(origin + ": no poses (expected lines 't x y z qx qy qz qw')");
-  return out;
+  return parsePoses(text, origin, TrajectoryFormat::Tum).poses;
 }
 
 std::vector<StampedPose> readTumTrajectory(const std::string& path) {

@@ -1,6 +1,6 @@
 #pragma once
-/// Input readers of `dpslam eval`: TUM trajectories, map PNGs, and the strict line parser they
-/// share with Relations.cpp.
+/// Input readers of `dpslam eval`: trajectories (TUM and MRPT's ground-truth text), map PNGs, and
+/// the strict line parser they share with Relations.cpp.
 
 #include "app/EvalMetrics.h"
 
@@ -11,7 +11,7 @@
 namespace dpslam {
 
 /// Parses one data line into exactly `columns` finite numbers. Returns an empty vector for a
-/// blank line or a comment ('#' as first non-blank character). Throws UserError
+/// blank line or a comment ('#', or MRPT's '%', as first non-blank character). Throws UserError
 /// "ORIGIN:LINE: ..." naming the problem (`what` describes the expected columns).
 std::vector<double> parseNumberLine(const std::string& line, const std::string& origin,
                                     std::size_t line_no, std::size_t columns, const char* what);
@@ -29,6 +29,33 @@ void forEachLine(const std::string& text, Fn&& fn) {
     pos = end + 1;
   }
 }
+
+/// The trajectory text formats `dpslam eval` reads, told apart by their number of columns.
+enum class TrajectoryFormat {
+  Tum,         ///< 8 columns "t x y z qx qy qz qw" (TUM RGB-D benchmark; dpslam's output)
+  MrptPose2d,  ///< 4 columns "t x y phi" (MRPT's ground truth: GridMapNavSimul, graphslam-engine,
+               ///< CPose2DInterpolator::saveToTextFile), phi in radians
+  MrptPose3d,  ///< 7 columns "t x y z yaw pitch roll" (CPose3DInterpolator::saveToTextFile)
+};
+
+/// "TUM 't x y z qx qy qz qw'", "MRPT 't x y phi'" or "MRPT 't x y z yaw pitch roll'".
+const char* describeTrajectoryFormat(TrajectoryFormat format);
+
+/// The poses of a trajectory file and the format they were read in.
+struct TrajectoryFile {
+  TrajectoryFormat format = TrajectoryFormat::Tum;
+  std::vector<StampedPose> poses;
+};
+
+/// Reads a trajectory in any TrajectoryFormat (gzip allowed): the first data line's column count
+/// decides the format, and every other data line must have as many. Timestamps (seconds; MRPT's
+/// are UNIX seconds) must increase strictly; the heading is phi, yaw, or the quaternion's yaw.
+/// Throws UserError "FILE:LINE: ..." for a bad line and "FILE: ..." for an unreadable or empty
+/// file.
+TrajectoryFile readTrajectoryFile(const std::string& path);
+
+/// Parses trajectory text in any TrajectoryFormat; `origin` names it in errors.
+TrajectoryFile parseTrajectoryFile(const std::string& text, const std::string& origin);
 
 /// Reads a TUM trajectory (`t x y z qx qy qz qw` per line; gzip allowed) as planar poses: the
 /// heading is the yaw of the quaternion, which must be of unit length within 1e-3. Timestamps must

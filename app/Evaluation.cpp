@@ -60,7 +60,7 @@ GroundTruth loadGroundTruth(Config& cfg, const std::string& config_path) {
     g.max_relation_dt_s = cfg.getDouble("groundtruth", "max_relation_dt_s", 0, 1e-9, 1e12);
   g.rpe_delta_s = cfg.getDouble("groundtruth", "rpe_delta_s", g.rpe_delta_s, 1e-6, 1e6);
   // Parse the files now, so a broken ground truth stops the command before any run.
-  if (!g.trajectory.empty()) readTumTrajectory(g.trajectory);
+  if (!g.trajectory.empty()) readTrajectoryFile(g.trajectory);
   if (!g.relations.empty()) readRelations(g.relations);
   if (!g.map.empty())
     readOccupancyPng(g.map, g.map_resolution_m, g.map_origin_x_m, g.map_origin_y_m);
@@ -109,7 +109,7 @@ RunMetrics evaluateRun(const std::vector<StampedPose>& traj, const GroundTruth& 
   m.poses = traj.size();
   if (traj.empty()) throw UserError("the trajectory is empty");
   if (!gt.trajectory.empty()) {
-    const auto ref = readTumTrajectory(gt.trajectory);
+    const auto ref = readTrajectoryFile(gt.trajectory).poses;
     AteOptions ao;
     ao.tolerance_s = gt.tolerance_s;
     const AteResult ate = computeAte(traj, ref, ao);
@@ -175,7 +175,7 @@ RunMetrics evaluateRun(const std::vector<StampedPose>& traj, const GroundTruth& 
     m.has_map_score = true;
     dpmap::Pose2 start = traj.front().pose;
     if (!gt.trajectory.empty()) {
-      const auto g = readTumTrajectory(gt.trajectory);
+      const auto g = readTrajectoryFile(gt.trajectory).poses;
       if (!g.empty()) start = g.front().pose;
     }
     m.free_outside = freeSpaceOutside(est, ref, start.x_m, start.y_m);

@@ -17,7 +17,7 @@ namespace dpslam {
 
 /// [groundtruth]: any of a TUM trajectory, a relations file, a reference final pose, a map.
 struct GroundTruth {
-  std::string trajectory;  ///< TUM file ("" = none)
+  std::string trajectory;  ///< TUM or MRPT "t x y phi" file ("" = none)
   std::string relations;   ///< .relations file ("" = none)
   bool has_final_pose = false;
   dpmap::Pose2 final_pose;  ///< reference pose at the end of the log

@@ -108,6 +108,62 @@ TEST_F(EvalCommand, IdenticalTrajectoriesScoreZero) {
   EXPECT_EQ(files, 0);
 }
 
+TEST_F(EvalCommand, ScoresATumTrajectoryAgainstMrptGroundTruth) {
+  // MRPT's ground truth "t x y phi" (its simulator's *.rawlog.GT.txt): the same curve as the
+  // TUM estimate, 0.1 m further in x, with 3 decimals as MRPT writes them.
+  const std::string est = tum("est.tum", 40, 1464600320.0);
+  std::string text = "% t x y phi\n";
+  char buf[256];
+  for (int i = 0; i < 40; ++i) {
+    std::snprintf(buf, sizeof(buf), "%.6f %.3f %.3f %.3f\n", 1464600320.0 + i * 0.1, 0.3 * i + 0.1,
+                  0.01 * i * i, 0.05 * i);
+    text += buf;
+  }
+  const std::string gt = write("simul.rawlog.GT.txt", text);
+  ASSERT_EQ(eval("--traj " + est + " --gt " + gt + " --json " + path("r.json")), 0) << err_;
+  EXPECT_NE(out_.find("(40 poses, TUM 't x y z qx qy qz qw') vs ground truth " + gt +
+                      " (40 poses, MRPT 't x y phi')"),
+            std::string::npos)
+      << out_;
+  EXPECT_NE(out_.find("matched 40 estimated / 40 ground-truth poses"), std::string::npos) << out_;
+  const std::string j = slurp(path("r.json"));
+  EXPECT_NE(j.find("\"gt_format\": \"MRPT 't x y phi'\""), std::string::npos) << j;
+  EXPECT_NE(j.find("\"trajectory_format\": \"TUM 't x y z qx qy qz qw'\""), std::string::npos) << j;
+  const std::regex rmse(R"re("translation_m": \{\s*"count": 40,\s*"rmse": ([-0-9.e+]+))re");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(j, m, rmse)) << j;
+  EXPECT_NEAR(std::stod(m[1]), 0.1, 1e-3);
+  // Either file may be MRPT's: the ground truth scored against itself is zero.
+  ASSERT_EQ(eval("--traj " + gt + " --gt " + gt), 0) << err_;
+  EXPECT_NE(out_.find("(40 poses, MRPT 't x y phi') vs ground truth"), std::string::npos) << out_;
+  // A malformed line is one line naming the file and line.
+  const std::string bad = write("bad.GT.txt", "1 0 0 0\n2 0 0 0\n3 0 0\n");
+  EXPECT_EQ(eval("--traj " + est + " --gt " + bad), 1);
+  EXPECT_EQ(err_, "dpslam eval: error: " + bad + ":3: expected 4 columns (t x y phi), got 3\n");
+}
+
+// MRPT's simulated dataset with its ground truth: `dpslam run` on simul.rawlog writes the
+// rawlog's own timestamps (UNIX seconds), which are the ground truth's.
+TEST_F(EvalCommand, DpslamRunOnMrptsSimulatedRawlogAgainstItsGroundTruth) {
+  const std::string demo =
+      "/usr/share/mrpt/datasets/graphslam-engine-demos/action_observations_map/";
+  if (!fs::exists(demo + "simul.rawlog.GT.txt")) GTEST_SKIP() << "mrpt-common not installed";
+  const std::string out = path("run");
+  const std::string cmd = std::string("timeout 300 '") + DPSLAM_BINARY + "' run '" +
+                          DPSLAM_SOURCE_DIR + "/config/mrpt-malaga.ini' --set input.log=" + demo +
+                          "simul.rawlog --set input.max_steps=100 --set filter.particles=10 " +
+                          "--set filter.proposals_per_particle=1 --set filter.prescore_keep=0 " +
+                          "--set output.progress=off --out '" + out + "' >/dev/null 2>'" +
+                          path("run.err") + "'";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(path("run.err"));
+  ASSERT_EQ(eval("--traj " + out + "/trajectory.tum --gt " + demo + "simul.rawlog.GT.txt"), 0)
+      << err_;
+  EXPECT_NE(out_.find("MRPT 't x y phi'"), std::string::npos) << out_;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(out_, m, std::regex("matched ([0-9]+) estimated"))) << out_;
+  EXPECT_GE(std::stoi(m[1]), 90) << out_;
+}
+
 TEST_F(EvalCommand, RelationsOfAnIdenticalTrajectoryScoreZero) {
   const std::string t = tum("a.tum", 10, 1000.0, 0.5);
   // Relations computed from the trajectory itself: pose 0 → pose 3 and pose 2 → pose 9.

@@ -60,6 +60,76 @@ TEST(EvalIO, BadTumLinesNameFileAndLine) {
   EXPECT_THROW(readTumTrajectory("/nonexistent/est.tum"), UserError);
 }
 
+std::string trajectoryError(const std::string& text) {
+  try {
+    parseTrajectoryFile(text, "gt.txt");
+  } catch (const UserError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(EvalIO, ColumnCountTellsTheTrajectoryFormat) {
+  // MRPT's ground truth (GridMapNavSimul, graphslam-engine): "t x y phi", phi in radians.
+  const auto m = parseTrajectoryFile(
+      "% MRPT ground truth\n1464600320.989009 0.000 0.000 0.000\n"
+      "1464600321.041046 1.5 -2.25 3.5\n",
+      "gt.txt");
+  EXPECT_EQ(m.format, TrajectoryFormat::MrptPose2d);
+  EXPECT_STREQ(describeTrajectoryFormat(m.format), "MRPT 't x y phi'");
+  ASSERT_EQ(m.poses.size(), 2u);
+  EXPECT_DOUBLE_EQ(m.poses[0].t_s, 1464600320.989009);
+  EXPECT_DOUBLE_EQ(m.poses[1].pose.x_m, 1.5);
+  EXPECT_DOUBLE_EQ(m.poses[1].pose.y_m, -2.25);
+  EXPECT_NEAR(m.poses[1].pose.theta_rad, 3.5 - 2 * M_PI, 1e-12);  // wrapped into (-pi, pi]
+  // CPose3DInterpolator's text: "t x y z yaw pitch roll".
+  const auto p3 = parseTrajectoryFile("10 1 2 0.5 0.25 0 0\n11 2 3 0.5 -0.5 0 0\n", "gt.txt");
+  EXPECT_EQ(p3.format, TrajectoryFormat::MrptPose3d);
+  ASSERT_EQ(p3.poses.size(), 2u);
+  EXPECT_DOUBLE_EQ(p3.poses[0].pose.theta_rad, 0.25);
+  EXPECT_DOUBLE_EQ(p3.poses[1].pose.y_m, 3);
+  // TUM, as before.
+  const auto t = parseTrajectoryFile("# t x y z qx qy qz qw\n5 1 2 0 0 0 0 1\n", "gt.txt");
+  EXPECT_EQ(t.format, TrajectoryFormat::Tum);
+  EXPECT_STREQ(describeTrajectoryFormat(t.format), "TUM 't x y z qx qy qz qw'");
+  ASSERT_EQ(t.poses.size(), 1u);
+  EXPECT_DOUBLE_EQ(t.poses[0].pose.x_m, 1);
+}
+
+TEST(EvalIO, BadMrptTrajectoryLinesNameFileAndLine) {
+  EXPECT_EQ(trajectoryError("1 0 0 0\n2 0 0 0 0\n"),
+            "gt.txt:2: expected 4 columns (t x y phi), got 5");
+  EXPECT_EQ(trajectoryError("1 0 0 0\n2 0 x 0\n"), "gt.txt:2: column 3 'x' is not a number");
+  EXPECT_EQ(trajectoryError("2 0 0 0\n1 0 0 0\n"),
+            "gt.txt:2: timestamp 1 is not after the previous one (timestamps must increase)");
+  EXPECT_EQ(trajectoryError("1 2e9 0 0\n"),
+            "gt.txt:1: column 2 is 2e+09 m, beyond the 1e9 m a trajectory may reach");
+  EXPECT_EQ(trajectoryError("# x y z yaw pitch roll\n0 0 0 0 0 0\n"),
+            "gt.txt:2: 6 columns: not a trajectory format (8 columns TUM 't x y z qx qy qz qw', "
+            "4 columns MRPT 't x y phi', 7 columns MRPT 't x y z yaw pitch roll'); MRPT's 'x y z "
+            "yaw pitch roll' path files have no timestamps to match poses by");
+  EXPECT_EQ(trajectoryError("1 2 3\n"),
+            "gt.txt:1: 3 columns: not a trajectory format (8 columns TUM 't x y z qx qy qz qw', "
+            "4 columns MRPT 't x y phi', 7 columns MRPT 't x y z yaw pitch roll')");
+  EXPECT_EQ(trajectoryError("% only a comment\n"),
+            "gt.txt: no poses (expected lines 't x y z qx qy qz qw' (TUM) or 't x y phi' (MRPT))");
+  EXPECT_EQ(trajectoryError("0 0 0 0 0 0 0 1\n1 0 0 0\n"),
+            "gt.txt:2: expected 8 columns (t x y z qx qy qz qw), got 4");
+}
+
+TEST(EvalIO, ReadsMrptsSimulatorGroundTruth) {
+  const std::string gt =
+      "/usr/share/mrpt/datasets/graphslam-engine-demos/action_observations_map/"
+      "simul.rawlog.GT.txt";
+  if (!std::filesystem::exists(gt)) GTEST_SKIP() << "mrpt-common's datasets not installed";
+  const TrajectoryFile f = readTrajectoryFile(gt);
+  EXPECT_EQ(f.format, TrajectoryFormat::MrptPose2d);
+  ASSERT_EQ(f.poses.size(), 1734u);
+  EXPECT_DOUBLE_EQ(f.poses.front().t_s, 1464600320.989009);
+  EXPECT_DOUBLE_EQ(f.poses.back().pose.x_m, -9.498);
+  EXPECT_DOUBLE_EQ(f.poses.back().pose.theta_rad, -2.522);
+}
+
 TEST(EvalIO, ReadsTheGzippedIntelFixture) {
   const auto p =
       readTumTrajectory(DPSLAM_SOURCE_DIR "/datasets/fixtures/intel/intel-flaser-odometry.tum.gz");
