@@ -3,6 +3,7 @@
 #include "app/Config.h"
 #include "app/FileUtil.h"
 #include "app/Json.h"
+#include "app/StderrCapture.h"
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -192,8 +193,23 @@ OccupancyImage readOccupancyPng(const std::string& path, double resolution_m, do
   // readFileMaybeGz gives a clear "no such file" error; imdecode then reads the bytes.
   const std::string bytes = readFileMaybeGz(path);
   const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data()));
-  cv::Mat gray = cv::imdecode(raw, cv::IMREAD_GRAYSCALE);
-  if (gray.empty()) throw UserError(path + ": not a readable image");
+  cv::Mat gray;
+  std::string decoder_says;
+  {
+    // libpng prints its own "libpng error: ..." and OpenCV a warning: keep them for our line.
+    StderrCapture quiet;
+    try {
+      gray = cv::imdecode(raw, cv::IMREAD_GRAYSCALE);
+    } catch (const cv::Exception& e) {
+      gray.release();
+      decoder_says = e.msg;
+    }
+    if (decoder_says.empty()) decoder_says = quiet.text();
+  }
+  if (gray.empty()) {
+    const std::string why = firstLine(decoder_says);
+    throw UserError(path + ": not a readable image" + (why.empty() ? "" : " (" + why + ")"));
+  }
   if (gray.depth() != CV_8U) gray.convertTo(gray, CV_8U);
   OccupancyImage img;
   img.width = gray.cols;

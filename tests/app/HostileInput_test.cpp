@@ -441,4 +441,18 @@ TEST(HostileInput, RunAndRbpfRefuseAFolderAnotherProcessHoldsLocked) {
   fs::remove_all(dir);
 }
 
+TEST(HostileInput, TruncatedMapPngIsOneLineNamingTheFile) {
+  const fs::path dir = tempDir("truncated_png");
+  const std::string world = kSource + "/datasets/track/track.world.png";
+  const std::string bytes = slurp(world);
+  ASSERT_GT(bytes.size(), 200u);
+  const std::string cut = (dir / "cut.png").string();
+  std::ofstream(cut, std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+  const Result r =
+      runDpslam({"eval", "--map", cut, "--gt-map", world, "--resolution", "0.02"}, dir);
+  expectRefused(r, {cut + ": not a readable image"});
+  EXPECT_EQ(r.err.rfind("dpslam eval: error: " + cut, 0), 0u) << r.err;
+  fs::remove_all(dir);
+}
+
 }  // namespace
