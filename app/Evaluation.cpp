@@ -52,6 +52,11 @@ GroundTruth loadGroundTruth(Config& cfg, const std::string& config_path) {
                       ": expected two numbers 'x_m y_m' (lower-left corner of the PNG)");
     g.map_origin_x_m = o[0];
     g.map_origin_y_m = o[1];
+  } else if (cfg.has("groundtruth", "map")) {
+    // An empty map (e.g. --set groundtruth.map= on a config that has one) leaves the map out,
+    // and with it the keys that describe it.
+    for (const char* key : {"map_resolution_m", "map_origin_m"})
+      if (cfg.has("groundtruth", key)) cfg.getString("groundtruth", key, "");
   }
   g.tolerance_s = cfg.getDouble("groundtruth", "tolerance_s", g.tolerance_s, 0, 1e6);
   g.relations_tolerance_s =

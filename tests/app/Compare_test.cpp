@@ -249,6 +249,20 @@ TEST(Compare, MrptRawlogWithTheStockMrptConfigAndAnOverride) {
   fs::remove_all(d);
 }
 
+TEST(Compare, EmptyGroundTruthMapLeavesTheMapAndItsKeysOut) {
+  // compare-track.ini has map, map_resolution_m and map_origin_m; an empty map drops all three.
+  const fs::path d = tempDir("no_map");
+  const Result r =
+      dpslam("compare " + kCompare + kShort +
+                 " --set input.max_steps=20 --set groundtruth.map= --out " + (d / "out").string(),
+             d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string j = slurp(d / "out" / "compare.json");
+  EXPECT_EQ(j.find("wall_recovery"), std::string::npos) << j.substr(0, 400);
+  EXPECT_NE(j.find("ate"), std::string::npos);
+  fs::remove_all(d);
+}
+
 TEST(Compare, BadInputIsAOneLineErrorAndLeavesNoOutput) {
   const fs::path d = tempDir("bad");
   const auto expectError = [&](const std::string& extra, const std::string& what) {
