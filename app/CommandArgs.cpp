@@ -26,6 +26,10 @@ ConfigCommandArgs parseConfigCommandArgs(const Args& args, const std::string& co
       r.out = args[++i];
       // Empty, it would be taken as "not given", and the outputs would go to [output] dir.
       if (r.out.empty()) throw UserError("--out '': the output folder may not be empty");
+    } else if (a == "--log" && command == "rbpf") {
+      if (i + 1 >= args.size()) throw UserError("--log needs a log file");
+      r.log = args[++i];
+      if (r.log.empty()) throw UserError("--log '': the log may not be empty");
     } else if (a.rfind("--", 0) == 0) {
       throw UserError("unknown option '" + a + "'" + see);
     } else if (r.config.empty()) {

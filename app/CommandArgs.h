@@ -1,6 +1,7 @@
 #pragma once
 /// The command line shared by `dpslam run`, `dpslam rbpf` and `dpslam compare`:
-///   CONFIG.ini [--set SECTION.key=value]... [--out DIR] [--help]
+///   CONFIG.ini [--set SECTION.key=value]... [--out DIR] [--help], and for `dpslam rbpf`
+///   [--log LOG]
 
 #include "app/Commands.h"
 
@@ -13,6 +14,7 @@ struct ConfigCommandArgs {
   std::string config;                  ///< the one CONFIG.ini
   std::vector<std::string> overrides;  ///< --set values, in order
   std::string out;                     ///< --out, or empty
+  std::string log;                     ///< --log (dpslam rbpf only), or empty
 };
 
 /// Parses `args` of `dpslam <command>`; --help prints `help` and exits 0. Throws UserError

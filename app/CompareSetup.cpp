@@ -136,7 +136,8 @@ CompareSetup loadCompareSetup(const std::string& config_path,
   c.rbpf = loadRbpfSettings(cfg, config_path);
   const MrptRbpfSummary mrpt =
       describeMrptRbpf(c.rbpf.mrpt_ini_text, c.rbpf.mrpt_section,
-                       c.rbpf.mrpt_config_path.empty() ? config_path : c.rbpf.mrpt_config_path);
+                       c.rbpf.mrpt_config_path.empty() ? config_path : c.rbpf.mrpt_config_path,
+                       c.rbpf.mrpt_key_names);
   c.rbpf_particles = mrpt.particles;
   c.rbpf_resolution_m = mrpt.resolution_m;
   if (!(c.rbpf_resolution_m > 0))
@@ -174,6 +175,7 @@ CompareSetup loadCompareSetup(const std::string& config_path,
   if (!c.rbpf.mrpt_config_path.empty())
     rb.push_back({"mrpt_config", absolute(c.rbpf.mrpt_config_path)});
   r << sectionBlock(cfg, "rbpf", rb);
+  if (dcfg.hasSection("limits")) r << sectionBlock(dcfg, "limits", {});  // max_memory_mb
   if (c.rbpf.motion_section != "rbpf" && c.rbpf.motion_section != "input")
     r << sectionBlock(cfg, c.rbpf.motion_section, {});
   // With [rbpf] mrpt_config these sections hold only overrides of the file's keys.

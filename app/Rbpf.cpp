@@ -1,6 +1,8 @@
 #include "app/Rbpf.h"
 
 #include "app/FileUtil.h"
+#include "app/Json.h"
+#include "app/MrptConfigCheck.h"
 
 #include <mrpt/bayes/CParticleFilter.h>
 #include <mrpt/config/CConfigFileMemory.h>
@@ -45,8 +47,8 @@ std::string mrptErrorMessage(const std::exception& e) {
 }
 
 MrptRbpfSummary describeMrptRbpf(const std::string& ini_text, const std::string& section,
-                                 const std::string& origin) {
-  mrpt::config::CConfigFileMemory ini(ini_text);
+                                 const std::string& origin, const MrptKeyNames& names) {
+  MrptCheckedConfig ini(ini_text, origin, names);
   if (!ini.sectionExists(section))
     throw UserError(origin + ": no [" + section + "] section (MRPT rbpf-slam configuration)");
   mrpt::bayes::CParticleFilter::TParticleFilterOptions pf;
@@ -55,15 +57,40 @@ MrptRbpfSummary describeMrptRbpf(const std::string& ini_text, const std::string&
     pf.loadFromConfigFile(ini, section);
     maps.loadFromConfigFile(ini, section);
   } catch (const std::exception& e) {
+    if (!ini.firstError().empty()) throw UserError(ini.firstError());
     throw UserError(origin + " [" + section +
                     "]: MRPT rejects the RBPF configuration: " + mrptErrorMessage(e));
   }
-  if (pf.sampleSize < 1) throw UserError(origin + " [" + section + "] sampleSize: must be >= 1");
+  // rbpf-slam skips this many log entries; dpslam's readers start at the first step.
+  if (ini.read_int(section, "rawlog_offset", 0) != 0)
+    throw UserError(ini.where(section, "rawlog_offset") +
+                    ": dpslam rbpf reads the log from its first entry (give 0, and cut the log "
+                    "with MRPT's rawlog-edit instead)");
   MrptRbpfSummary d;
   d.particles = pf.sampleSize;
   d.resolution_m = gridResolution(maps);
   d.pf_algorithm = static_cast<int>(pf.PF_algorithm);
+  for (const auto& m : maps) {
+    const auto* g = dynamic_cast<const mrpt::maps::COccupancyGridMap2D::TMapDefinition*>(m.get());
+    if (!g || !(g->resolution > 0)) continue;
+    const double cells = std::ceil((g->max_x - g->min_x) / g->resolution) *
+                         std::ceil((g->max_y - g->min_y) / g->resolution);
+    d.map_bytes_per_particle +=
+        std::max(cells, 1.0) * sizeof(mrpt::maps::COccupancyGridMap2D::cellType);
+  }
+  d.map_bytes_per_particle += 1024;  // the particle's own records, its path's first pose
   return d;
+}
+
+void checkRbpfMemory(const MrptRbpfSummary& mrpt, const RunLimits& limits,
+                     const std::string& where_particles) {
+  const double mb =
+      static_cast<double>(mrpt.particles) * mrpt.map_bytes_per_particle / (1024.0 * 1024.0);
+  if (mb > limits.max_memory_mb)
+    throw UserError(where_particles + ": " + std::to_string(mrpt.particles) +
+                    " particles, each with its own copy of the maps, need at least " +
+                    Json::number(std::round(mb)) + " MB, more than [limits] max_memory_mb = " +
+                    Json::number(std::round(limits.max_memory_mb)) + " MB");
 }
 
 double gridResolution(const mrpt::maps::TSetOfMetricMapInitializers& maps) {
@@ -117,21 +144,48 @@ mrpt::obs::CActionRobotMovement2D::TMotionModelOptions loadMotion(Config& cfg, c
 
 }  // namespace
 
+void ignoreSectionsNotForRbpf(Config& cfg) {
+  // As `dpslam compare` does: MRPT starts with DP-SLAM's seed and pose unless [rbpf] says.
+  for (const char* key : {"seed", "initial_pose"})
+    if (!cfg.has("rbpf", key) && cfg.has("filter", key))
+      cfg.applyOverride(std::string("rbpf.") + key + "=" + cfg.getString("filter", key, ""), false);
+  const std::string motion = cfg.has("rbpf", "motion_section")
+                                 ? cfg.getString("rbpf", "motion_section", "")
+                                 : std::string("motion");
+  for (const char* sec : {"filter", "motion", "sensor", "output", "hierarchy", "high_sensor",
+                          "groundtruth", "compare"})
+    if (cfg.hasSection(sec) && sec != motion) cfg.markSectionUsed(sec);
+}
+
 RbpfSettings loadRbpfSettings(Config& cfg, const std::string& config_path) {
   RbpfSettings s;
-  loadInputSettings(cfg, config_path, s.run);
-  loadInitialPose(cfg, "rbpf", s.run);
-  s.seed = static_cast<uint64_t>(cfg.getInt("rbpf", "seed", 1, 0, 4294967295L));
-  s.split_sonar = cfg.getBool("rbpf", "split_sonar", true);
   s.mrpt_section = cfg.getString("rbpf", "mrpt_section", "MappingApplication");
   if (s.mrpt_section.empty()) throw UserError(cfg.where("rbpf", "mrpt_section") + ": empty");
   s.mrpt_config_path = cfg.getString("rbpf", "mrpt_config", "");
+  // A stock rbpf-slam INI names its log in the MRPT section (relative to the INI's folder).
+  if (!cfg.has("input", "log") && s.mrpt_config_path.empty() &&
+      cfg.has(s.mrpt_section, "rawlog_file"))
+    cfg.applyOverride("input.log=" + cfg.getString(s.mrpt_section, "rawlog_file", ""), false);
+  if (!cfg.has("input", "log"))
+    throw UserError(cfg.origin() + ": no log: give --log LOG, [input] log, or [" + s.mrpt_section +
+                    "] rawlog_file");
+  loadInputSettings(cfg, config_path, s.run);
+  loadInitialPose(cfg, "rbpf", s.run);
+  s.run.limits = loadRunLimits(cfg);
+  s.seed = static_cast<uint64_t>(cfg.getInt("rbpf", "seed", 1, 0, 4294967295L));
+  s.split_sonar = cfg.getBool("rbpf", "split_sonar", true);
+  const bool motion_named = cfg.has("rbpf", "motion_section");
   s.motion_section = cfg.getString("rbpf", "motion_section", "motion");
-  s.motion = loadMotion(cfg, s.motion_section, s.motion_model);
+  // Without a motion section (a stock MRPT INI has none): MRPT's default Gaussian model.
+  if (motion_named || cfg.hasSection(s.motion_section))
+    s.motion = loadMotion(cfg, s.motion_section, s.motion_model);
   s.run.out_dir = cfg.getString(
       "rbpf", "dir", "out/" + std::filesystem::path(config_path).stem().string() + "-rbpf");
   s.run.progress = cfg.getChoice("rbpf", "progress", "auto", {"auto", "bar", "lines", "off"});
 
+  const auto secs = mrptSections(cfg, s.mrpt_section);
+  for (const auto& sec : secs)
+    for (const auto& key : cfg.keys(sec)) s.mrpt_key_names[{sec, key}] = cfg.where(sec, key);
   if (!s.mrpt_config_path.empty()) {
     const std::filesystem::path p(s.mrpt_config_path);
     if (p.is_relative())
@@ -141,7 +195,6 @@ RbpfSettings loadRbpfSettings(Config& cfg, const std::string& config_path) {
     s.mrpt_ini_text = readFileMaybeGz(s.mrpt_config_path);
     // Keys of this config's MRPT sections (e.g. --set MappingApplication.sampleSize=40, or a
     // batch parameter) override the file's, key by key.
-    const auto secs = mrptSections(cfg, s.mrpt_section);
     if (!secs.empty()) {
       mrpt::config::CConfigFileMemory merged(s.mrpt_ini_text);
       for (const auto& sec : secs)
@@ -150,14 +203,19 @@ RbpfSettings loadRbpfSettings(Config& cfg, const std::string& config_path) {
       merged.getContent(s.mrpt_ini_text);
     }
   } else {
-    const auto secs = mrptSections(cfg, s.mrpt_section);
     for (const auto& sec : secs) cfg.markSectionUsed(sec);
     s.mrpt_ini_text = sectionsText(cfg, secs);
   }
   // Let MRPT check it now, so a bad value stops the run before the log is read (dpslam-rbpf
   // then loads the rest of the options, the map-PDF's prediction settings, the same way).
-  describeMrptRbpf(s.mrpt_ini_text, s.mrpt_section,
-                   s.mrpt_config_path.empty() ? cfg.origin() : s.mrpt_config_path);
+  const std::string origin = s.mrpt_config_path.empty() ? cfg.origin() : s.mrpt_config_path;
+  const MrptRbpfSummary mrpt =
+      describeMrptRbpf(s.mrpt_ini_text, s.mrpt_section, origin, s.mrpt_key_names);
+  const auto named = s.mrpt_key_names.find({s.mrpt_section, "sampleSize"});
+  checkRbpfMemory(mrpt, s.run.limits,
+                  named != s.mrpt_key_names.end()
+                      ? named->second
+                      : origin + " [" + s.mrpt_section + "] sampleSize");
   return s;
 }
 

@@ -8,8 +8,9 @@
 ///
 /// The RBPF itself is configured by MRPT's own loader from a standard `rbpf-slam` INI section
 /// (by default [MappingApplication] and its [MappingApplication_*] map sections), so a user's
-/// existing MRPT config can be pasted unchanged: MRPT reads the keys it knows and ignores the
-/// rest, exactly as the rbpf-slam application does.
+/// existing MRPT config can be pasted unchanged, or given as it is (a stock rbpf-slam INI is a
+/// valid `dpslam rbpf` config). Unlike MRPT, a key MRPT does not read or a value it would
+/// misread is an error naming the key (app/MrptConfigCheck.h).
 
 #include "app/Config.h"
 #include "app/Log.h"
@@ -20,7 +21,9 @@
 #include <mrpt/obs/CActionRobotMovement2D.h>
 #include <mrpt/obs/CSensoryFrame.h>
 
+#include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace mrpt::maps {
@@ -29,6 +32,9 @@ class TSetOfMetricMapInitializers;
 }  // namespace mrpt::maps
 
 namespace dpslam {
+
+/// (section, key) -> how errors name it ("FILE [section] key", "--set ... [section] key").
+using MrptKeyNames = std::map<std::pair<std::string, std::string>, std::string>;
 
 struct RbpfSettings {
   /// [input] (log, format, sensor, max_steps, ranges), initial pose, out_dir and progress.
@@ -39,6 +45,8 @@ struct RbpfSettings {
   std::string mrpt_section = "MappingApplication";
   /// The INI text handed to MRPT's loader (the whole MRPT file, or this config's MRPT sections).
   std::string mrpt_ini_text;
+  /// Names for the MRPT keys this config itself gives (its sections, --set), for errors.
+  MrptKeyNames mrpt_key_names;
   /// The odometry model MRPT's actions carry (CActionRobotMovement2D::computeFromOdometry).
   std::string motion_section = "motion";
   std::string motion_model = "mrpt_gaussian";  ///< mrpt_gaussian | thrun
@@ -55,10 +63,18 @@ std::vector<std::string> mrptSections(const Config& cfg, const std::string& sect
 /// INI text of the given sections of `cfg`, as MRPT's loader reads it.
 std::string sectionsText(const Config& cfg, const std::vector<std::string>& sections);
 
-/// Reads [input], [rbpf] and the motion section it names, marks the MRPT sections as used
-/// (they go to MRPT's loader) and checks that MRPT accepts them. Throws UserError naming the
-/// file and key.
+/// Reads [input], [rbpf], [limits] and the motion section [rbpf] names (MRPT's default
+/// odometry model when the config has neither), marks the MRPT sections as used (they go to
+/// MRPT's loader) and checks that MRPT accepts them and that the particles' maps fit under
+/// [limits] max_memory_mb. A stock MRPT rbpf-slam INI is a valid config: without [input] log,
+/// its [MappingApplication] rawlog_file (relative to the INI's folder) names the log. Throws
+/// UserError naming the file and key.
 RbpfSettings loadRbpfSettings(Config& cfg, const std::string& config_path);
+
+/// The sections of a `dpslam run` / `dpslam compare` config that `dpslam rbpf` leaves to them
+/// ([filter], [sensor], [output], [groundtruth], [compare], ...): a compare config runs with
+/// `dpslam rbpf` as it is. [filter] seed and initial_pose are MRPT's defaults, as in compare.
+void ignoreSectionsNotForRbpf(Config& cfg);
 
 /// The one-line message of an MRPT exception (its "Message:" line, without the trace).
 std::string mrptErrorMessage(const std::exception& e);
@@ -68,14 +84,23 @@ struct MrptRbpfSummary {
   std::size_t particles = 0;  ///< PF_options.sampleSize
   double resolution_m = 0;    ///< of its first occupancy grid; 0 if it builds none
   int pf_algorithm = 0;       ///< PF_options.PF_algorithm (mrpt::bayes::CParticleFilter)
+  /// What each particle's grids take at their initial size (bytes; each particle owns a copy).
+  double map_bytes_per_particle = 0;
 };
 
 /// Reads `ini_text` [section] with MRPT's own loaders of the two parts of the RBPF options that
 /// live outside mrpt-slam: the particle filter's options and the map initialisers (the same
-/// calls CMetricMapBuilderRBPF::TConstructionOptions::loadFromConfigFile makes first). Throws
-/// UserError if the section is missing, MRPT rejects it or sampleSize < 1.
+/// calls CMetricMapBuilderRBPF::TConstructionOptions::loadFromConfigFile makes first), every
+/// value checked (MrptCheckedConfig; `names` names the keys in errors). Throws UserError if the
+/// section is missing, MRPT rejects it, a value is malformed or out of range (sampleSize < 1),
+/// or rawlog_offset is not 0.
 MrptRbpfSummary describeMrptRbpf(const std::string& ini_text, const std::string& section,
-                                 const std::string& origin);
+                                 const std::string& origin, const MrptKeyNames& names = {});
+
+/// Refuses (UserError naming `where_particles` and [limits] max_memory_mb) a configuration
+/// whose particles' maps alone would exceed the memory limit.
+void checkRbpfMemory(const MrptRbpfSummary& mrpt, const RunLimits& limits,
+                     const std::string& where_particles);
 
 /// The resolution of the first occupancy grid the initialisers build, or 0.
 double gridResolution(const mrpt::maps::TSetOfMetricMapInitializers& maps);

@@ -1,4 +1,4 @@
-// dpslam rbpf CONFIG.ini [--set SECTION.key=value]... [--out DIR]
+// dpslam rbpf CONFIG.ini [--log LOG] [--set SECTION.key=value]... [--out DIR]
 //
 // MRPT's stock RBPF-SLAM (CMetricMapBuilderRBPF) on a log read by the same readLog as
 // `dpslam run`, writing the same kinds of output (TUM trajectories with the input's timestamps,
@@ -40,10 +40,10 @@ namespace fs = std::filesystem;
 namespace {
 
 const char* kRbpfHelp =
-    R"(usage: dpslam rbpf CONFIG.ini [--set SECTION.key=value]... [--out DIR]
+    R"(usage: dpslam rbpf CONFIG.ini [--log LOG] [--set SECTION.key=value]... [--out DIR]
 
-Runs MRPT's stock RBPF-SLAM (mrpt::slam::CMetricMapBuilderRBPF) on the log named in
-CONFIG.ini, read exactly as 'dpslam run' reads it, and writes in the output folder:
+Runs MRPT's stock RBPF-SLAM (mrpt::slam::CMetricMapBuilderRBPF) on a log, read exactly as
+'dpslam run' reads it, and writes in the output folder:
   trajectory.tum           most likely particle's path at the end; between two filter
                            updates (MRPT updates only after insertion/localize distances)
                            its poses are carried forward by the odometry
@@ -55,6 +55,14 @@ CONFIG.ini, read exactly as 'dpslam run' reads it, and writes in the output fold
   summary.json             totals, timings, peak memory, particles, resolution
   config.ini               the effective configuration and the MRPT text used
 
+CONFIG.ini is either a stock MRPT rbpf-slam INI, as MRPT's rbpf-slam reads it
+(e.g. /usr/share/mrpt/config_files/rbpf-slam/gridmapping_optimal_sampling.ini; the log
+is --log, or its [MappingApplication] rawlog_file relative to the INI's folder), or a
+dpslam config with the sections below; a 'dpslam compare' config runs as it is (the
+sections only DP-SLAM or the comparison read are left to them). Every key of MRPT's
+sections must be one MRPT's RBPF or its rbpf-slam application reads, and every value
+must parse as the type MRPT reads it as: an error names the key.
+
 This is the baseline half of 'dpslam compare'; it is usable on its own.
 
 config sections:
@@ -65,9 +73,11 @@ config sections:
                              it and its '<section>_*' sections go to MRPT's own loader
              mrpt_config     a separate MRPT rbpf-slam INI instead (relative to CONFIG.ini);
                              keys of '<section>*' sections in CONFIG.ini override its keys
-             seed            seeds MRPT's random generator (1)
-             initial_pose    odometry | zero | 'x y theta' (odometry)
-             motion_section  section with the odometry model of MRPT's actions (motion):
+             seed            seeds MRPT's random generator ([filter] seed, else 1)
+             initial_pose    odometry | zero | 'x y theta' ([filter] initial_pose, else
+                             odometry)
+             motion_section  section with the odometry model of MRPT's actions (motion;
+                             without it MRPT's default Gaussian model):
                              model = mrpt_gaussian (a1 a2 a3 a4 min_std_xy_m
                              min_std_phi_rad) or thrun (alfa1_rot_rot alfa2_rot_trans
                              alfa3_trans_trans alfa4_trans_rot additional_std_xy_m
@@ -75,7 +85,12 @@ config sections:
              split_sonar     one CObservationRange per sonar (true); false hands MRPT the
                              ring as one observation (inserted along the first sonar only)
              dir, progress   output folder; auto | bar | lines | off
+  [limits]   max_memory_mb (as for 'dpslam run'): a configuration whose particles' maps
+             would not fit is refused before the run, and the run stops with an error
+             once its resident memory exceeds it; max_range_m and the others are read
+             but only 'dpslam run' applies them
 options:
+  --log LOG                the log (overrides [input] log and rawlog_file)
   --set SECTION.key=value  override one config value (repeatable)
   --out DIR                output folder (overrides [rbpf] dir)
   --help                   this text
@@ -105,14 +120,19 @@ int rbpfCommand(const Args& args) {
   const ConfigCommandArgs a = parseConfigCommandArgs(args, "rbpf", kRbpfHelp);
   Config cfg = Config::fromFile(a.config);
   for (const auto& o : a.overrides) cfg.applyOverride(o);
+  if (!a.log.empty()) cfg.applyOverride("input.log=" + fs::absolute(a.log).string());
+  ignoreSectionsNotForRbpf(cfg);
   RbpfSettings s = loadRbpfSettings(cfg, a.config);
   cfg.requireAllKeysUsed();
   if (!a.out.empty()) s.run.out_dir = a.out;
   auto opts = loadMrptRbpfOptions(s.mrpt_ini_text, s.mrpt_section,
-                                  s.mrpt_config_path.empty() ? a.config : s.mrpt_config_path);
+                                  s.mrpt_config_path.empty() ? a.config : s.mrpt_config_path,
+                                  s.mrpt_key_names);
   opts.verbosity_level = mrpt::system::LVL_ERROR;  // MRPT's INFO lines would flood stderr
+  const double max_memory_mb = s.run.limits.max_memory_mb;
 
   LogReadOptions ro;
+  ro.max_memory_mb = max_memory_mb;
   ro.max_steps = s.run.max_steps;
   ro.laser_max_range_m = s.run.laser_max_range_m;
   ro.sonar_max_range_m = s.run.sonar_max_range_m;
@@ -150,8 +170,15 @@ int rbpfCommand(const Args& args) {
   std::size_t pf_step = 0;       // the step of that update (its odometry anchors pf_pose)
   std::size_t observations = 0, inserted = 0;
   Progress progress(log.steps.size(), s.run.progress);
+  double rss_mb = residentMegabytes();
   for (std::size_t t = 0; t < log.steps.size(); ++t) {
     const LogStep& step = log.steps[t];
+    // As `dpslam run`: MRPT's maps grow as the robot explores, and each particle has its own.
+    if (rss_mb > max_memory_mb)
+      throw UserError(log.path + ": step " + std::to_string(log.sourceStep(t)) + ": the run uses " +
+                      Json::number(std::round(rss_mb)) +
+                      " MB, more than [limits] max_memory_mb = " +
+                      Json::number(std::round(max_memory_mb)) + " MB");
     const dpmap::Pose2 u = t ? log.steps[t - 1].odometry.between(step.odometry) : dpmap::Pose2{};
     mrpt::obs::CActionCollection acts = toActions(u, step.timestamp_s, s);
     mrpt::obs::CSensoryFrame sf = toSensoryFrame(step, s.run.sensor, s.split_sonar);
@@ -175,7 +202,7 @@ int rbpfCommand(const Args& args) {
     char line[200];
     std::snprintf(line, sizeof line, "%zu,%.9f,%.6g,%zu,%d,%d,%.1f\n", t, step.timestamp_s, step_s,
                   sf.size(), ran ? 1 : 0, builder.m_statsLastIteration.observationsInserted ? 1 : 0,
-                  residentMegabytes());
+                  rss_mb = residentMegabytes());
     stats << line;
     progress.update(t + 1);
   }

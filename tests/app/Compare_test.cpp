@@ -277,6 +277,7 @@ TEST(Compare, BadInputIsAOneLineErrorAndLeavesNoOutput) {
   expectError(" --set compare.colour=red", "[compare] colour: unknown key");
   expectError(" --set groundtruth.trajectory=nowhere.tum", "[groundtruth] trajectory");
   expectError(" --set MappingApplication.sampleSize=0", "sampleSize");
+  expectError(" --set MappingApplication.sampleSize=-3", "sampleSize: '-3' must be >= 1");
   expectError(" --set rbpf_motion.model=thesis", "[rbpf_motion] model");
   expectError(" --set filter.particles=0", "[filter] particles");
   // The log is missing: validation passes, the first child fails; nothing is written.

@@ -441,6 +441,63 @@ TEST(HostileInput, RunAndRbpfRefuseAFolderAnotherProcessHoldsLocked) {
   fs::remove_all(dir);
 }
 
+// --- MRPT's side: its keys checked as ours, its memory bounded ---------------------------------
+
+const std::string kCompareTrack = kSource + "/config/compare-track.ini";
+
+/// `dpslam COMMAND compare-track.ini` with `set` (one --set) on a short slice into dir/out.
+std::vector<std::string> trackWith(const std::string& command, const fs::path& dir,
+                                   const std::string& set) {
+  return {command, kCompareTrack,       "--set", "input.max_steps=5",   "--set", set,
+          "--set", "rbpf.progress=off", "--out", (dir / "out").string()};
+}
+
+TEST(HostileInput, MrptParticleCountsAreCheckedLikeOurs) {
+  // MRPT reads sampleSize with atoi into an unsigned: -3 was four billion particles (gigabytes
+  // in seconds), 1e12 one particle, abc zero ("must be >= 1").
+  const fs::path dir = tempDir("mrpt_sample_size");
+  const std::string at = "--set MappingApplication.sampleSize=";
+  for (const char* command : {"rbpf", "compare"}) {
+    expectRefused(runDpslam(trackWith(command, dir, "MappingApplication.sampleSize=-3"), dir),
+                  {at + "-3 [MappingApplication] sampleSize: '-3' must be >= 1"});
+    expectRefused(runDpslam(trackWith(command, dir, "MappingApplication.sampleSize=1e12"), dir),
+                  {at + "1e12 [MappingApplication] sampleSize: '1e12' is not an integer"});
+    expectRefused(runDpslam(trackWith(command, dir, "MappingApplication.sampleSize=abc"), dir),
+                  {at + "abc [MappingApplication] sampleSize: 'abc' is not an integer"});
+  }
+  EXPECT_FALSE(fs::exists(dir / "out" / "summary.json"));
+  fs::remove_all(dir);
+}
+
+TEST(HostileInput, MisspelledMrptKeyIsAnErrorNamingIt) {
+  const fs::path dir = tempDir("mrpt_misspelled");
+  expectRefused(runDpslam(trackWith("rbpf", dir, "MappingApplication.smapleSize=10"), dir),
+                {"--set MappingApplication.smapleSize=10 [MappingApplication] smapleSize: "
+                 "unknown key"});
+  fs::remove_all(dir);
+}
+
+TEST(HostileInput, MrptParticlesBeyondTheMemoryLimitAreRefusedBeforeTheRun) {
+  // 10^6 particles, each with its own 180 x 140-cell grid: 48 GB before any step.
+  const fs::path dir = tempDir("mrpt_memory");
+  std::vector<std::string> args = trackWith("rbpf", dir, "MappingApplication.sampleSize=1000000");
+  args.insert(args.end(), {"--set", "limits.max_memory_mb=500"});
+  expectRefused(runDpslam(args, dir),
+                {"sampleSize: 1000000 particles", "more than [limits] max_memory_mb = 500 MB"});
+  EXPECT_FALSE(fs::exists(dir / "out" / "summary.json"));
+  fs::remove_all(dir);
+}
+
+TEST(HostileInput, RbpfStopsOnceItsMemoryExceedsTheLimit) {
+  // A limit below what the helper program needs idle: the first step stops it, naming the key.
+  const fs::path dir = tempDir("mrpt_memory_step");
+  std::vector<std::string> args = trackWith("rbpf", dir, "MappingApplication.sampleSize=5");
+  args.insert(args.end(), {"--set", "limits.max_memory_mb=20"});
+  expectRefused(runDpslam(args, dir),
+                {"step 0: the run uses ", "more than [limits] max_memory_mb = 20 MB"});
+  fs::remove_all(dir);
+}
+
 TEST(HostileInput, TruncatedMapPngIsOneLineNamingTheFile) {
   const fs::path dir = tempDir("truncated_png");
   const std::string world = kSource + "/datasets/track/track.world.png";

@@ -282,6 +282,114 @@ TEST(Rbpf, MrptSectionsAndMotionModel) {
   }
 }
 
+// The keys MRPT's particle-filter loader requires, and one grid.
+const char* const kMinimalMrpt =
+    "[MappingApplication]\nsampleSize = 3\nPF_algorithm = 0\nadaptiveSampleSize = 0\n"
+    "BETA = 0.5\nresamplingMethod = 0\npowFactor = 1\n"
+    "pfAuxFilterOptimal_MaximumSearchSamples = 10\noccupancyGrid_count = 1\n"
+    "[MappingApplication_occupancyGrid_00_creationOpts]\nresolution = 0.1\n";
+
+/// describeMrptRbpf's error for kMinimalMrpt with `key` = `value` in `section`.
+std::string describeError(const std::string& key, const std::string& value,
+                          const std::string& section = "MappingApplication",
+                          const MrptKeyNames& names = {}) {
+  mrpt::config::CConfigFileMemory ini(kMinimalMrpt);
+  ini.write(section, key, value);
+  try {
+    describeMrptRbpf(ini.getContent(), "MappingApplication", "x.ini", names);
+  } catch (const UserError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+// MRPT reads sampleSize with atoi into an unsigned field: "1e12" is 1 particle, "abc" 0, and -3
+// four billion (gigabytes within seconds). Each value MRPT's loaders read is checked instead.
+TEST(Rbpf, MrptValuesAreCheckedAsStrictlyAsOurs) {
+  EXPECT_EQ(describeError("sampleSize", "5"), "(no error)");
+  EXPECT_EQ(describeError("sampleSize", "-3"),
+            "x.ini [MappingApplication] sampleSize: '-3' must be >= 1");
+  EXPECT_EQ(describeError("sampleSize", "1e12"),
+            "x.ini [MappingApplication] sampleSize: '1e12' is not an integer");
+  EXPECT_EQ(describeError("sampleSize", "abc"),
+            "x.ini [MappingApplication] sampleSize: 'abc' is not an integer");
+  EXPECT_EQ(describeError("sampleSize", "99999999999"),
+            "x.ini [MappingApplication] sampleSize: '99999999999' is out of the integer range");
+  EXPECT_EQ(describeError("BETA", "half"),
+            "x.ini [MappingApplication] BETA: 'half' is not a number");
+  EXPECT_EQ(describeError("BETA", "2"), "x.ini [MappingApplication] BETA: '2' must be <= 1");
+  EXPECT_EQ(describeError("PF_algorithm", "7"),
+            "x.ini [MappingApplication] PF_algorithm: '7' must be <= 3");
+  EXPECT_EQ(describeError("occupancyGrid_count", "-1"),
+            "x.ini [MappingApplication] occupancyGrid_count: '-1' must be >= 0");
+  EXPECT_EQ(describeError("resolution", "0", "MappingApplication_occupancyGrid_00_creationOpts"),
+            "x.ini [MappingApplication_occupancyGrid_00_creationOpts] resolution: '0' must be >= "
+            "1e-06");
+  EXPECT_EQ(describeError("rawlog_offset", "3"),
+            "x.ini [MappingApplication] rawlog_offset: dpslam rbpf reads the log from its first "
+            "entry (give 0, and cut the log with MRPT's rawlog-edit instead)");
+  // MRPT's comments and bool words are MRPT's.
+  EXPECT_EQ(describeError("sampleSize", "12  // particles"), "(no error)");
+  EXPECT_EQ(describeError("BETA", "0.10// a comment"), "(no error)");
+  EXPECT_EQ(describeError("adaptiveSampleSize", "false"), "(no error)");
+  // The names given for keys of the config itself (a --set) are used.
+  EXPECT_EQ(describeError(
+                "sampleSize", "-3", "MappingApplication",
+                {{{"MappingApplication", "sampleSize"}, "--set MappingApplication.sampleSize=-3"}}),
+            "--set MappingApplication.sampleSize=-3: '-3' must be >= 1");
+}
+
+TEST(Rbpf, KeysMrptDoesNotReadAreErrorsNamingTheKey) {
+  const std::string stock = kStockMrptConfig;
+  if (!std::filesystem::exists(stock)) GTEST_SKIP() << "mrpt-apps not installed";
+  const std::string text = test::slurp(stock);
+  const auto error = [&](const std::string& section, const std::string& key) {
+    mrpt::config::CConfigFileMemory ini(text);
+    ini.write(section, key, "10");
+    try {
+      loadMrptRbpfOptions(ini.getContent(), "MappingApplication", stock);
+    } catch (const UserError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_EQ(error("MappingApplication", "smapleSize"),
+            stock +
+                " [MappingApplication] smapleSize: unknown key (MRPT's RBPF-SLAM reads no "
+                "such key in this section)");
+  EXPECT_EQ(error("MappingApplication_occupancyGrid_00_insertOpts", "maxDistanceInsertoin"),
+            stock +
+                " [MappingApplication_occupancyGrid_00_insertOpts] maxDistanceInsertoin: "
+                "unknown key (MRPT's RBPF-SLAM reads no such key in this section)");
+  EXPECT_EQ(error("MappingApplication_occupancyGrid_01_creationOpts", "resolution"),
+            stock +
+                " [MappingApplication_occupancyGrid_01_creationOpts]: MRPT's RBPF-SLAM reads "
+                "nothing of this section (a misspelled name, or a map beyond the count its "
+                "*_count key gives)");
+  // rbpf-slam's own keys (its log, output folder, windows) are accepted.
+  EXPECT_EQ(error("MappingApplication", "PROGRESS_WINDOW_WIDTH"), "(no error)");
+}
+
+// "accept a stock MRPT rbpf-slam INI as it is": every one MRPT ships passes the key check.
+TEST(Rbpf, EveryStockMrptIniPassesTheKeyCheck) {
+  const std::filesystem::path dir = "/usr/share/mrpt/config_files/rbpf-slam";
+  if (!std::filesystem::exists(dir)) GTEST_SKIP() << "mrpt-apps not installed";
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    if (e.path().extension() != ".ini") continue;
+    // MRPT 2.5 itself refuses this one: its gas grids require gasSensorLabel, which it lacks.
+    if (e.path().filename() == "gas_mapping_2lasers_2enoses.ini") continue;
+    ++n;
+    const std::string text = test::slurp(e.path());
+    try {
+      loadMrptRbpfOptions(text, "MappingApplication", e.path().string());
+    } catch (const std::exception& ex) {
+      ADD_FAILURE() << ex.what();
+    }
+  }
+  EXPECT_GE(n, 5);
+}
+
 TEST(Rbpf, GridExportKeepsMrptsFrameAndMarksUnobservedCellsUnknown) {
   mrpt::maps::COccupancyGridMap2D g(-1, 1, -2, 0, 0.1);
   g.setPos(0.55f, -1.45f, 0.0f);  // occupied (MRPT stores P(free))
