@@ -4,6 +4,7 @@
 // The loop below is the whole job: for every step, turn the odometry into an increment, bind
 // the step's scan to the sensor model and hand both to ParticleFilter::processStep.
 
+#include "app/CalibrationPasses.h"
 #include "app/CommandArgs.h"
 #include "app/Commands.h"
 #include "app/Config.h"
@@ -28,6 +29,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <sstream>
 
@@ -88,7 +90,7 @@ class OwnedBoundedModel final : public dpmap::SensorModel<Cell> {
 template <class Cell>
 RunOutput runMode(const RunSettings& s, const Log& log, const dpmap::MotionModel& motion,
                   const SensorFactory<Cell>& make_sensor, MapBounds& bounds, Progress& progress,
-                  StreamingOutputFile& stats) {
+                  const std::function<void(const std::string&)>& write_stats) {
   const double no_return_trace_m =
       s.sensor_model == "penetration"  ? s.sensor_opts.penetration.no_return_trace_m
       : s.sensor_model == "sonar-cone" ? s.sensor_opts.cone.no_return_free_m
@@ -110,7 +112,7 @@ RunOutput runMode(const RunSettings& s, const Log& log, const dpmap::MotionModel
     rss_mb = residentMegabytes();
     progress.update(done);
   };
-  hooks.write_stats = [&](const std::string& text) { stats.write(text); };
+  hooks.write_stats = write_stats;
   const SensorFactory<Cell> bounded = [&](const models::RangeScanData& scan, bool high) {
     return std::unique_ptr<dpmap::SensorModel<Cell>>(
         std::make_unique<OwnedBoundedModel<Cell>>(make_sensor(scan, high), bounds));
@@ -240,7 +242,7 @@ int runCommand(const Args& args) {
   const bool every_step = selected.size() == log.steps.size();
   Log selected_log;
   if (!every_step) selected_log = takeSteps(log, selected);
-  const Log& run_log = every_step ? log : selected_log;
+  Log& run_log = every_step ? log : selected_log;
 
   // From here on a stop signal ends the run between two steps, keeping what was completed.
   const StopSignals signals;
@@ -266,28 +268,62 @@ int runCommand(const Args& args) {
     // stats.csv grows by a row per step: streamed to its temporary, renamed with the others.
     StreamingOutputFile stats((fs::path(s.out_dir) / "stats.csv").string());
     StopSignals::removeOnAbort(stats.tempPath());
-    if (s.sensor_model == "thesis-binary") {
-      r = runMode<dpmap::BinaryCell>(
-          s, run_log, *setup.motion,
-          [&](const models::RangeScanData& scan,
-              bool high) -> std::unique_ptr<dpmap::SensorModel<dpmap::BinaryCell>> {
-            return std::make_unique<models::ThesisBinarySonarModel>(
-                high ? s.high_sensor_opts.thesis : s.sensor_opts.thesis, scan);
-          },
-          bounds, progress, stats);
-    } else {
-      r = runMode<dpmap::PenetrationCell>(
-          s, run_log, *setup.motion,
-          [&](const models::RangeScanData& scan,
-              bool high) -> std::unique_ptr<dpmap::SensorModel<dpmap::PenetrationCell>> {
-            if (s.sensor_model == "sonar-cone")
-              return std::make_unique<models::SonarConeModel>(
-                  high ? s.high_sensor_opts.cone : s.sensor_opts.cone, scan);
-            return std::make_unique<models::PenetrationModel>(
-                high ? s.high_sensor_opts.penetration : s.sensor_opts.penetration, scan);
-          },
-          bounds, progress, stats);
+    // One run of the filter over `pass_log`, its stats rows to `write_stats`.
+    const auto runPass = [&](const Log& pass_log, Progress& pass_progress,
+                             const std::function<void(const std::string&)>& write_stats) {
+      RunOutput out;
+      if (s.sensor_model == "thesis-binary") {
+        out = runMode<dpmap::BinaryCell>(
+            s, pass_log, *setup.motion,
+            [&](const models::RangeScanData& scan,
+                bool high) -> std::unique_ptr<dpmap::SensorModel<dpmap::BinaryCell>> {
+              return std::make_unique<models::ThesisBinarySonarModel>(
+                  high ? s.high_sensor_opts.thesis : s.sensor_opts.thesis, scan);
+            },
+            bounds, pass_progress, write_stats);
+      } else {
+        out = runMode<dpmap::PenetrationCell>(
+            s, pass_log, *setup.motion,
+            [&](const models::RangeScanData& scan,
+                bool high) -> std::unique_ptr<dpmap::SensorModel<dpmap::PenetrationCell>> {
+              if (s.sensor_model == "sonar-cone")
+                return std::make_unique<models::SonarConeModel>(
+                    high ? s.high_sensor_opts.cone : s.sensor_opts.cone, scan);
+              return std::make_unique<models::PenetrationModel>(
+                  high ? s.high_sensor_opts.penetration : s.sensor_opts.penetration, scan);
+            },
+            bounds, pass_progress, write_stats);
+      }
+      return out;
+    };
+    // [filter] calibration_passes: the runs before the last fit the odometry's systematic
+    // errors to their paths; the last runs on the odometry corrected by the fit.
+    const std::vector<dpmap::Pose2> raw_odometry = odometryPoses(run_log);
+    models::OdometryBias bias;
+    std::size_t passes_run = 0;
+    bool stopped = false;
+    while (!stopped && passes_run + 1 < s.calibration_passes) {
+      Progress first_progress(run_log.steps.size(), s.progress);
+      RunOutput pass = runPass(run_log, first_progress, [](const std::string&) {});
+      ++passes_run;
+      stopped = pass.steps_done < run_log.steps.size();
+      if (stopped) {  // a signal or a limit: this pass is the result
+        r = std::move(pass);
+      } else {
+        bias = fitToPath(run_log, raw_odometry, pass.smoothed);
+        setOdometryPoses(run_log, models::correctedOdometry(raw_odometry, bias));
+      }
     }
+    if (!stopped) {
+      r = runPass(run_log, progress, [&](const std::string& text) { stats.write(text); });
+      ++passes_run;
+    }
+    setOdometryPoses(run_log, raw_odometry);  // the outputs show the odometry as read
+    Json calibration = Json::object();
+    calibration.set("passes", passes_run);
+    calibration.set("rot_per_rad", bias.rot_per_rad);
+    calibration.set("drift_rad_per_m", bias.drift_rad_per_m);
+    r.summary.set("odometry_calibration", calibration);
     r.summary.set("filter_steps", r.steps_done);
     r.summary.set("update_min_travel_m", s.updates.min_travel_m);
     r.summary.set("update_min_rotation_rad", s.updates.min_rotation_rad);

@@ -159,6 +159,8 @@ RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
   s.mode = cfg.getChoice("filter", "mode", "flat", {"flat", "hierarchical"});
   s.updates.min_travel_m = cfg.getDouble("filter", "update_min_travel_m", 0, 0, 1000);
   s.updates.min_rotation_rad = cfg.getDouble("filter", "update_min_rotation_rad", 0, 0, 6.3);
+  s.calibration_passes =
+      static_cast<std::size_t>(cfg.getInt("filter", "calibration_passes", 1, 1, 10));
   s.sensor_model = cfg.getChoice("sensor", "model", "penetration",
                                  {"thesis-binary", "penetration", "sonar-cone"});
   SensorSettings defaults;

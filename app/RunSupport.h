@@ -50,6 +50,9 @@ struct RunSettings {
   dpmap::Pose2 initial_pose;  ///< used when not from odometry ("zero" or "x y theta")
   std::string mode = "flat";  ///< [filter] mode: flat | hierarchical
   UpdateThresholds updates;   ///< [filter] update_min_travel_m, update_min_rotation_rad
+  /// [filter] calibration_passes: runs over the log, each after the first on the odometry
+  /// corrected by the systematic errors fitted to the previous run's path (1 = no fit)
+  std::size_t calibration_passes = 1;
   // [sensor]
   std::string sensor_model = "penetration";  ///< thesis-binary | penetration | sonar-cone
   SensorSettings sensor_opts;
