@@ -3,13 +3,13 @@
 #include "app/FileUtil.h"
 #include "app/Json.h"
 #include "app/MrptConfigCheck.h"
+#include "app/MrptObservations.h"
 
 #include <mrpt/bayes/CParticleFilter.h>
 #include <mrpt/config/CConfigFileMemory.h>
 #include <mrpt/maps/COccupancyGridMap2D.h>
 #include <mrpt/maps/TMetricMapInitializer.h>
 #include <mrpt/obs/CActionCollection.h>
-#include <mrpt/obs/CObservation2DRangeScan.h>
 #include <mrpt/obs/CObservationRange.h>
 #include <mrpt/poses/CPose2D.h>
 #include <mrpt/poses/CPose3D.h>
@@ -226,30 +226,7 @@ mrpt::obs::CSensoryFrame toSensoryFrame(const LogStep& step, const std::string& 
   const auto stamp = mrpt::Clock::fromDouble(step.timestamp_s);
   if (sensor == "laser") {
     if (!step.has_laser || step.laser.ranges_m.empty()) return sf;
-    const LaserScan& l = step.laser;
-    const std::size_t n = l.ranges_m.size();
-    auto obs = CObservation2DRangeScan::Create();
-    obs->timestamp = stamp;
-    obs->sensorLabel = "LASER";
-    obs->rightToLeft = l.angle_step_rad >= 0;
-    const double step_abs = std::fabs(l.angle_step_rad);
-    obs->aperture = static_cast<float>(step_abs * static_cast<double>(n > 1 ? n - 1 : 0));
-    // MRPT's beams are symmetric about the sensor's x axis: turn the sensor to the scan's middle.
-    const double mid =
-        l.angle_min_rad + 0.5 * l.angle_step_rad * static_cast<double>(n > 1 ? n - 1 : 0);
-    const dpmap::Pose2 sp = l.sensor_pose.compose({0, 0, mid});
-    obs->sensorPose = mrpt::poses::CPose3D(sp.x_m, sp.y_m, 0, sp.theta_rad, 0, 0);
-    obs->maxRange = static_cast<float>(l.max_range_m);
-    obs->resizeScan(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      // MRPT orders beams right to left; a negative step reverses ours.
-      const std::size_t j = obs->rightToLeft ? i : n - 1 - i;
-      const float r = l.ranges_m[j];
-      const bool valid = l.valid[j] && r > 0 && r < l.max_range_m;
-      obs->setScanRange(i, valid ? r : static_cast<float>(l.max_range_m));
-      obs->setScanRangeValidity(i, valid);
-    }
-    sf.insert(obs);
+    sf.insert(toMrptLaserScan(step.laser, step.timestamp_s));
     return sf;
   }
   if (!step.has_sonar) return sf;
