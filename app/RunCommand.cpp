@@ -16,6 +16,7 @@
 #include "app/RunOutputs.h"
 #include "app/RunSupport.h"
 #include "app/Signals.h"
+#include "app/SimplemapWriter.h"
 #include "app/SimulateConfig.h"
 #include "app/TrajectoryIO.h"
 #include "app/UpdateSteps.h"
@@ -46,6 +47,9 @@ Runs DP-SLAM on the log named in CONFIG.ini and writes, in the output folder:
                            (red) and the odometry the filter was given (blue: scan-matched
                            with [input] scan_matching = icp)
   map.gridmap.gz           MRPT COccupancyGridMap2D
+  map.simplemap            MRPT CSimpleMap: one keyframe per filter step, at its pose in
+                           trajectory.tum, with the step's observations as read from the log
+                           (for simplemap-viewer, pf-localization, observations2map)
   map.pgm, map.yaml        ROS map_server map
   map.bt                   OctoMap of the map, cells extruded to [output] octomap_height_m
   stats.csv                per step: phase times, ESS, tree nodes, map entries, memory
@@ -122,10 +126,11 @@ RunOutput runMode(const RunSettings& s, const Log& log, const dpmap::MotionModel
 }
 
 /// Writes the outputs of the steps done into `out_dir` (each through a temporary file, small
-/// per-step outputs first, then the maps) and fills the summary.
+/// per-step outputs first, then the maps) and fills the summary. `run_log` holds the steps the
+/// filter processed (the log itself without [filter] update_min_*).
 void writeOutputs(const RunSettings& s, const Log& log, const RunOutput& r, int signal,
                   const MapBounds& bounds, StreamingOutputFile& stats, const std::string& out_dir,
-                  Json& summary) {
+                  Json& summary, const Log& run_log) {
   const auto out = [&](const char* name) { return (fs::path(out_dir) / name).string(); };
   const std::size_t done = r.steps_done;
   stats.commit();
@@ -143,6 +148,8 @@ void writeOutputs(const RunSettings& s, const Log& log, const RunOutput& r, int 
     writeMapPng(out("map.png"), r.grid);
     writeMapWithPathPng(out("map_path.png"), r.grid, path_poses, &odom_poses);
     writeGridmapGz(out("map.gridmap.gz"), r.grid);
+    // The filter's steps as MRPT keyframes; a virtual sonar is not the log's, so it stays out.
+    writeSimplemap(out("map.simplemap"), run_log, r.smoothed, s.virtual_sonar.count == 0);
     writePgmYaml(out("map.pgm"), out("map.yaml"), r.grid);
     const auto occupied = std::count_if(r.grid.p_occupied.begin(), r.grid.p_occupied.end(),
                                         [](float p) { return p >= kOccupiedThreshold; });
@@ -299,7 +306,7 @@ int runCommand(const Args& args) {
       r.steps_done = covered;
     }
     const int signal = r.stop_reason == "signal" ? StopSignals::received() : 0;
-    writeOutputs(s, log, r, signal, bounds, stats, s.out_dir, summary);
+    writeOutputs(s, log, r, signal, bounds, stats, s.out_dir, summary, run_log);
     writeFileAtomic((fs::path(s.out_dir) / "summary.json").string(), summary.dump());
   } catch (const std::exception& e) {
     StopSignals::removeOnAbort("");

@@ -33,10 +33,10 @@ void lockOutputFolder(const std::string& dir) {
 const std::vector<std::string>& runOutputFiles() {
   static const std::vector<std::string> files = {"trajectory.tum", "trajectory_filtered.tum",
                                                  "map.png",        "map_path.png",
-                                                 "map.gridmap.gz", "map.pgm",
-                                                 "map.yaml",       "map.bt",
-                                                 "stats.csv",      "summary.json",
-                                                 "config.ini"};
+                                                 "map.gridmap.gz", "map.simplemap",
+                                                 "map.pgm",        "map.yaml",
+                                                 "map.bt",         "stats.csv",
+                                                 "summary.json",   "config.ini"};
   return files;
 }
 
