@@ -24,10 +24,10 @@ mrpt::obs::CObservation2DRangeScan::Ptr toMrptLaserScan(const LaserScan& l, doub
   obs->maxRange = static_cast<float>(l.max_range_m);
   obs->resizeScan(n);
   for (std::size_t i = 0; i < n; ++i) {
-    // MRPT orders beams right to left; a negative step reverses ours.
-    const std::size_t j = obs->rightToLeft ? i : n - 1 - i;
-    const float r = l.ranges_m[j];
-    const bool valid = l.valid[j] && r > 0 && r < l.max_range_m;
+    // Beam i keeps its index: a left-to-right MRPT scan runs from +aperture/2 down, as ours
+    // with a negative step does.
+    const float r = l.ranges_m[i];
+    const bool valid = l.valid[i] && r > 0 && r < l.max_range_m;
     obs->setScanRange(i, valid ? r : static_cast<float>(l.max_range_m));
     obs->setScanRangeValidity(i, valid);
   }
