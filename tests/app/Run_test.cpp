@@ -67,9 +67,9 @@ TEST(Run, WritesEveryOutputAndEachReadsBack) {
   const fs::path out = tempDir("outputs");
   const Result r = run(kDefault + kShort + " --out " + out.string(), out);
   ASSERT_EQ(r.code, 0) << r.err;
-  for (const char* f :
-       {"trajectory.tum", "trajectory_filtered.tum", "map.png", "map_path.png", "map.gridmap.gz",
-        "map.pgm", "map.yaml", "map.bt", "stats.csv", "summary.json", "config.ini"})
+  for (const char* f : {"trajectory.tum", "trajectory_filtered.tum", "map.png", "map_path.png",
+                        "map.gridmap.gz", "map.simplemap", "map.pgm", "map.yaml", "map.bt",
+                        "stats.csv", "summary.json", "config.ini"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
 
   // Trajectories: one pose per processed scan, with the input's timestamps.
