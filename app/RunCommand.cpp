@@ -30,6 +30,9 @@
 #include <fstream>
 #include <memory>
 #include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace dpslam {
 namespace fs = std::filesystem;
@@ -93,22 +96,38 @@ RunOutput runMode(const RunSettings& s, const Log& log, const dpmap::MotionModel
       s.sensor_model == "penetration"  ? s.sensor_opts.penetration.no_return_trace_m
       : s.sensor_model == "sonar-cone" ? s.sensor_opts.cone.no_return_free_m
                                        : 0.0;
-  double rss_mb = residentMegabytes();
+  // The memory check keeps room for one more step (as much as the most a step took so far)
+  // and for the map export, so that a run stopped at the limit can still write its map.
+  double rss_mb = residentMegabytes(), step_growth_mb = 0;
   RunHooks hooks;
   hooks.before_step = [&](std::size_t t, const std::vector<dpmap::Particle>& particles,
                           const dpmap::Pose2& u, const models::RangeScanData& scan) {
     if (StopSignals::received() != 0) return std::string("signal");
     const std::string at = log.path + ": step " + std::to_string(log.sourceStep(t)) + ": ";
-    if (rss_mb > s.limits.max_memory_mb)
-      return at + "the run uses " + Json::number(std::round(rss_mb)) +
-             " MB, more than [limits] max_memory_mb = " +
-             Json::number(std::round(s.limits.max_memory_mb)) + " MB";
+    const double limit_mb = s.limits.max_memory_mb;
+    if (rss_mb > limit_mb)
+      return at + "the run uses " + megabytes(rss_mb) +
+             ", more than [limits] max_memory_mb = " + megabytes(limit_mb);
+    const double export_mb = exportMemoryMb(bounds, s.export_resolution_m);
+    if (rss_mb + step_growth_mb + export_mb > limit_mb)
+      return at + "the run uses " + megabytes(rss_mb) + ";" +
+             (step_growth_mb > 0 ? " one more step (up to " + megabytes(step_growth_mb) +
+                                       ", the most a step took so far) and"
+                                 : "") +
+             " the map export (" + megabytes(export_mb) +
+             ") would take it over [limits] max_memory_mb = " + megabytes(limit_mb);
     const std::string why = bounds.checkStep(particles, u, scanReach(scan, no_return_trace_m));
     return why.empty() ? why : at + why;
   };
   hooks.on_step = [&](std::size_t done) {
-    rss_mb = residentMegabytes();
+    const double now_mb = residentMegabytes();
+    // The first step's growth includes the filter's own set-up: not a step's.
+    if (done > 1) step_growth_mb = std::max(step_growth_mb, now_mb - rss_mb);
+    rss_mb = now_mb;
     progress.update(done);
+  };
+  hooks.before_export = [&] {
+    return exportMemoryProblem(bounds, s.export_resolution_m, s.limits, residentMegabytes());
   };
   hooks.write_stats = [&](const std::string& text) { stats.write(text); };
   const SensorFactory<Cell> bounded = [&](const models::RangeScanData& scan, bool high) {
@@ -121,43 +140,73 @@ RunOutput runMode(const RunSettings& s, const Log& log, const dpmap::MotionModel
   return r;
 }
 
+/// The map files, all refused together when the map cannot be exported.
+const char* const kMapFiles[] = {"map.png", "map_path.png", "map.gridmap.gz",
+                                 "map.pgm", "map.yaml",     "map.bt"};
+
 /// Writes the outputs of the steps done into `out_dir` (each through a temporary file, small
-/// per-step outputs first, then the maps) and fills the summary.
-void writeOutputs(const RunSettings& s, const Log& log, const RunOutput& r, int signal,
-                  const MapBounds& bounds, StreamingOutputFile& stats, const std::string& out_dir,
-                  Json& summary) {
+/// per-step outputs first, then the maps) and fills the summary. A map output that a limit
+/// refuses is left out and named in the summary's "outputs_not_written" with the reason;
+/// returns those outputs' names and the first reason, or empty strings if none was refused.
+std::pair<std::string, std::string> writeOutputs(const RunSettings& s, const Log& log,
+                                                 const RunOutput& r, int signal,
+                                                 const MapBounds& bounds,
+                                                 StreamingOutputFile& stats,
+                                                 const std::string& out_dir, Json& summary) {
   const auto out = [&](const char* name) { return (fs::path(out_dir) / name).string(); };
   const std::size_t done = r.steps_done;
   stats.commit();
   StopSignals::removeOnAbort("");
   writeTum(out("trajectory_filtered.tum"), r.filtered);
+  std::vector<std::pair<std::string, std::string>> not_written;
   if (done > 0) {
     writeTum(out("trajectory.tum"), r.smoothed);
-    checkExportMemory(bounds, s.export_resolution_m, s.limits, residentMegabytes());
-    const dpmap::Pose2 start = runStartPose(s, log);
-    std::vector<dpmap::Pose2> path_poses, odom_poses;
-    for (const auto& p : r.smoothed) path_poses.push_back(p.pose);
-    for (std::size_t i = 0; i < done; ++i)
-      odom_poses.push_back(
-          start.compose(log.steps.front().odometry.between(log.steps[i].odometry)));
-    writeMapPng(out("map.png"), r.grid);
-    writeMapWithPathPng(out("map_path.png"), r.grid, path_poses, &odom_poses);
-    writeGridmapGz(out("map.gridmap.gz"), r.grid);
-    writePgmYaml(out("map.pgm"), out("map.yaml"), r.grid);
-    const auto occupied = std::count_if(r.grid.p_occupied.begin(), r.grid.p_occupied.end(),
-                                        [](float p) { return p >= kOccupiedThreshold; });
-    checkOctomapMemory(out("map.bt"), static_cast<std::size_t>(occupied), r.grid.resolution_m,
-                       s.octomap_height_m, s.limits, residentMegabytes());
-    writeOctomapBt(out("map.bt"), r.grid, s.octomap_height_m);
+    // Each export frees its buffers when written: each is checked against the memory in use
+    // before the first.
+    const double rss_mb = residentMegabytes();
+    if (!r.export_refused.empty()) {
+      for (const char* f : kMapFiles) not_written.emplace_back(f, r.export_refused);
+    } else {
+      const dpmap::Pose2 start = runStartPose(s, log);
+      std::vector<dpmap::Pose2> path_poses, odom_poses;
+      for (const auto& p : r.smoothed) path_poses.push_back(p.pose);
+      for (std::size_t i = 0; i < done; ++i)
+        odom_poses.push_back(
+            start.compose(log.steps.front().odometry.between(log.steps[i].odometry)));
+      writeMapPng(out("map.png"), r.grid);
+      writeMapWithPathPng(out("map_path.png"), r.grid, path_poses, &odom_poses);
+      writeGridmapGz(out("map.gridmap.gz"), r.grid);
+      writePgmYaml(out("map.pgm"), out("map.yaml"), r.grid);
+      const auto occupied = std::count_if(r.grid.p_occupied.begin(), r.grid.p_occupied.end(),
+                                          [](float p) { return p >= kOccupiedThreshold; });
+      const std::string why =
+          octomapMemoryProblem(static_cast<std::size_t>(occupied), r.grid.resolution_m,
+                               s.octomap_height_m, s.limits, rss_mb);
+      if (why.empty())
+        writeOctomapBt(out("map.bt"), r.grid, s.octomap_height_m);
+      else
+        not_written.emplace_back("map.bt", out("map.bt") + ": " + why);
+    }
   }
 
-  const bool completed = done == log.steps.size();
+  const bool completed = done == log.steps.size() && not_written.empty();
   summary.set("completed", completed);
   summary.set("status", completed     ? "completed"
                         : signal != 0 ? "interrupted"
                                       : "stopped at a limit");
   if (signal != 0) summary.set("signal", StopSignals::name(signal));
-  if (!completed && signal == 0 && !r.stop_reason.empty()) summary.set("error", r.stop_reason);
+  if (!completed && signal == 0)
+    summary.set("error", !r.stop_reason.empty() ? r.stop_reason : not_written.front().second);
+  std::pair<std::string, std::string> refused;
+  if (!not_written.empty()) {
+    Json nw = Json::object();
+    for (const auto& [file, why] : not_written) {
+      nw.set(file, why);
+      refused.first += (refused.first.empty() ? "" : ", ") + file;
+    }
+    summary.set("outputs_not_written", nw);
+    refused.second = not_written.front().second;
+  }
   if (!log.steps.empty()) {
     const dpmap::Pose2 first = runStartPose(s, log);
     summary.set("initial_pose", Json::array({first.x_m, first.y_m, first.theta_rad}));
@@ -210,6 +259,7 @@ void writeOutputs(const RunSettings& s, const Log& log, const RunOutput& r, int 
                  "dpslam run: warning: %zu readings beyond [limits] max_range_m = %g m were "
                  "treated as no return\n",
                  r.counters.beyond_range_limit, s.limits.max_range_m);
+  return refused;
 }
 
 }  // namespace
@@ -262,6 +312,7 @@ int runCommand(const Args& args) {
                    std::min(s.sensor_opts.resolution_m, s.high_sensor_opts.resolution_m));
   Progress progress(run_log.steps.size(), s.progress);
   RunOutput r;
+  std::pair<std::string, std::string> refused;  // outputs a limit refused, and why
   try {
     // stats.csv grows by a row per step: streamed to its temporary, renamed with the others.
     StreamingOutputFile stats((fs::path(s.out_dir) / "stats.csv").string());
@@ -299,7 +350,7 @@ int runCommand(const Args& args) {
       r.steps_done = covered;
     }
     const int signal = r.stop_reason == "signal" ? StopSignals::received() : 0;
-    writeOutputs(s, log, r, signal, bounds, stats, s.out_dir, summary);
+    refused = writeOutputs(s, log, r, signal, bounds, stats, s.out_dir, summary);
     writeFileAtomic((fs::path(s.out_dir) / "summary.json").string(), summary.dump());
   } catch (const std::exception& e) {
     StopSignals::removeOnAbort("");
@@ -322,17 +373,21 @@ int runCommand(const Args& args) {
   }
   const std::string done =
       std::to_string(r.steps_done) + " of " + std::to_string(log.steps.size()) + " steps";
+  const std::string not_written = refused.first.empty() ? "" : "; not written: " + refused.first;
   const int signal = r.stop_reason == "signal" ? StopSignals::received() : 0;
   if (signal != 0) {
     std::fprintf(stderr,
                  "dpslam run: interrupted by %s after %s; their results are in %s, marked "
-                 "\"completed\": false in summary.json\n",
-                 StopSignals::name(signal), done.c_str(), s.out_dir.c_str());
+                 "\"completed\": false in summary.json%s\n",
+                 StopSignals::name(signal), done.c_str(), s.out_dir.c_str(), not_written.c_str());
     return StopSignals::exitCode(signal);
   }
   if (!r.stop_reason.empty())
     throw UserError(r.stop_reason + "; stopped after " + done + ", their results are in " +
-                    s.out_dir + " (summary.json: \"completed\": false)");
+                    s.out_dir + " (summary.json: \"completed\": false)" + not_written);
+  if (!refused.first.empty())
+    throw UserError(refused.second + "; not written: " + refused.first + "; the other outputs (" +
+                    done + ") are in " + s.out_dir + " (summary.json: \"completed\": false)");
   std::fprintf(stderr, "dpslam run: %zu steps, %zu particles, %.2f s, peak %.1f MB -> %s\n",
                log.steps.size(), s.filter.particles, r.wall_s, peakResidentMegabytes(),
                s.out_dir.c_str());

@@ -34,6 +34,12 @@ double cgroupLimitBytes() {
 
 }  // namespace
 
+std::string megabytes(double mb) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, mb < 10 ? "%.1f MB" : "%.0f MB", mb);
+  return buf;
+}
+
 double machineMemoryMb() {
   double total_kb = 0;
   std::ifstream f("/proc/meminfo");
@@ -159,34 +165,37 @@ MapBounds::Box MapBounds::box() const {
   return box_;
 }
 
-void checkExportMemory(const MapBounds& bounds, double export_resolution_m, const RunLimits& limits,
-                       double rss_mb) {
+double exportMemoryMb(const MapBounds& bounds, double export_resolution_m) {
   const double res = bounds.resolution();
   const double factor =
       export_resolution_m > res ? std::max(1.0, std::round(export_resolution_m / res)) : 1.0;
   const double cells = static_cast<double>(bounds.box().cells()) / (factor * factor);
-  const double mb = cells * 16.0 / (1024.0 * 1024.0);
-  if (rss_mb + mb > limits.max_memory_mb)
-    throw UserError("the map export (" + bounds.describe(bounds.box()) + ") needs about " +
-                    Json::number(std::round(mb)) + " MB more than the " +
-                    Json::number(std::round(rss_mb)) +
-                    " MB in use, over [limits] max_memory_mb = " +
-                    Json::number(std::round(limits.max_memory_mb)) +
-                    " MB: set [output] export_resolution_m larger");
+  // Plus what the writers' libraries (OpenCV, MRPT, OctoMap, zlib) take whatever the map's
+  // size: 9-10 MB measured on the track at 5 cm and at 1 cm.
+  return 12.0 + cells * 16.0 / (1024.0 * 1024.0);
 }
 
-void checkOctomapMemory(const std::string& path, std::size_t occupied_cells, double resolution_m,
-                        double height_m, const RunLimits& limits, double rss_mb) {
+std::string exportMemoryProblem(const MapBounds& bounds, double export_resolution_m,
+                                const RunLimits& limits, double rss_mb) {
+  const double mb = exportMemoryMb(bounds, export_resolution_m);
+  if (rss_mb + mb <= limits.max_memory_mb) return {};
+  return "the map export (" + bounds.describe(bounds.box()) + ") needs about " + megabytes(mb) +
+         " more than the " + megabytes(rss_mb) +
+         " in use, over [limits] max_memory_mb = " + megabytes(limits.max_memory_mb) +
+         ": set [output] export_resolution_m larger";
+}
+
+std::string octomapMemoryProblem(std::size_t occupied_cells, double resolution_m, double height_m,
+                                 const RunLimits& limits, double rss_mb) {
   const double layers = std::max(1.0, std::ceil(height_m / resolution_m - 1e-9));
   const double voxels = static_cast<double>(occupied_cells) * layers;
   const double mb = voxels * 50.0 / (1024.0 * 1024.0);
-  if (rss_mb + mb > limits.max_memory_mb)
-    throw UserError(
-        path + ": " + Json::number(voxels) + " voxels (" + std::to_string(occupied_cells) +
-        " occupied cells x " + Json::number(layers) + " layers) may need " +
-        Json::number(std::round(mb)) +
-        " MB, over [limits] max_memory_mb = " + Json::number(std::round(limits.max_memory_mb)) +
-        " MB: lower [output] octomap_height_m or raise [output] export_resolution_m");
+  if (rss_mb + mb <= limits.max_memory_mb) return {};
+  return Json::number(voxels) + " voxels (" + std::to_string(occupied_cells) +
+         " occupied cells x " + Json::number(layers) + " layers) may need " + megabytes(mb) +
+         " more than the " + megabytes(rss_mb) +
+         " in use, over [limits] max_memory_mb = " + megabytes(limits.max_memory_mb) +
+         ": lower [output] octomap_height_m or raise [output] export_resolution_m";
 }
 
 double scanReach(const models::RangeScanData& scan, double no_return_trace_m) {

@@ -43,6 +43,9 @@ RunLimits loadRunLimits(Config& cfg);
 /// memory limit, if any.
 double machineMemoryMb();
 
+/// "3.2 MB" / "120 MB" (one decimal below 10 MB), for messages about memory.
+std::string megabytes(double mb);
+
 /// Refuses (UserError naming the log, the step, its timestamp and the key) a log whose
 /// odometry jumps by more than limits.max_odometry_jump_m between consecutive steps, or that
 /// holds a non-finite odometry reading.
@@ -98,17 +101,22 @@ class MapBounds {
   Box box_;
 };
 
-/// Refuses (UserError naming [output] export_resolution_m and [limits] max_memory_mb) a map
-/// export whose rasters (float grid, images, MRPT grid: about 16 bytes per exported cell) would
-/// not fit in the memory left under the limit.
-void checkExportMemory(const MapBounds& bounds, double export_resolution_m, const RunLimits& limits,
-                       double rss_mb);
+/// The memory (MB) the map exports' rasters need for the map of `bounds` exported at
+/// `export_resolution_m`: about 16 bytes per exported cell (float grid, images, MRPT grid),
+/// plus 12 MB for the writers' libraries and buffers.
+double exportMemoryMb(const MapBounds& bounds, double export_resolution_m);
 
-/// Refuses (UserError naming [output] octomap_height_m) an OctoMap export whose voxels
-/// (occupied cells x height / resolution, about 50 bytes each before pruning) would not fit
-/// in the memory left under the limit.
-void checkOctomapMemory(const std::string& path, std::size_t occupied_cells, double resolution_m,
-                        double height_m, const RunLimits& limits, double rss_mb);
+/// Why the map export would not fit in the memory left under the limit with `rss_mb` in use
+/// (a message naming [output] export_resolution_m and [limits] max_memory_mb), or empty if it
+/// fits.
+std::string exportMemoryProblem(const MapBounds& bounds, double export_resolution_m,
+                                const RunLimits& limits, double rss_mb);
+
+/// Why an OctoMap export, whose voxels (occupied cells x height / resolution, about 50 bytes
+/// each before pruning) would not fit in the memory left under the limit with `rss_mb` in use
+/// (a message naming [output] octomap_height_m), or empty if it fits.
+std::string octomapMemoryProblem(std::size_t occupied_cells, double resolution_m, double height_m,
+                                 const RunLimits& limits, double rss_mb);
 
 /// The farthest a sensor model can write from the robot with this scan (m): the sensors'
 /// offsets plus the longest reading (no-return beams: min(max range, no_return_trace_m)),

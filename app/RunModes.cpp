@@ -124,7 +124,8 @@ RunOutput runFlat(const RunSettings& s, const Log& log, const dpmap::MotionModel
   for (const auto& pp : pf.path(best))
     if (pp.generation >= 1 && pp.generation <= out.steps_done)
       out.smoothed.push_back({log.steps[pp.generation - 1].timestamp_s, pp.pose});
-  if (out.steps_done > 0)
+  if (out.steps_done > 0 && hooks.before_export) out.export_refused = hooks.before_export();
+  if (out.steps_done > 0 && out.export_refused.empty())
     out.grid = exportMap(pf.map(), pf.particles()[best].node, s.sensor_opts.resolution_m,
                          s.export_resolution_m, exportStopLength(s, s.sensor_opts));
   out.summary.set("final_tree_nodes", pf.map().tree().size());
@@ -272,7 +273,8 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
       out.filtered.push_back(
           {log.steps[segs[k].first + i].timestamp_s, origin.compose(segs[k].low_best[i])});
   }
-  if (out.steps_done > 0)
+  if (out.steps_done > 0 && hooks.before_export) out.export_refused = hooks.before_export();
+  if (out.steps_done > 0 && out.export_refused.empty())
     out.grid = exportMap(hpf.map(), hpf.particles()[best].node, s.high_sensor_opts.resolution_m,
                          s.export_resolution_m, exportStopLength(s, s.high_sensor_opts));
   hooks.write_stats(high_stats);

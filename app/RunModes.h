@@ -21,7 +21,8 @@ struct RunOutput {
   std::string stop_reason;            ///< why the run stopped early (from RunHooks), or empty
   std::vector<StampedPose> smoothed;  ///< final best path through the ancestry, one per step
   std::vector<StampedPose> filtered;  ///< best estimate at each step
-  GridExport grid;                    ///< the final best particle's map
+  GridExport grid;                    ///< the final best particle's map (empty if refused)
+  std::string export_refused;         ///< why the map was not exported (a limit), or empty
   RunCounters counters;
   double wall_s = 0, cpu_s = 0;
   Json summary = Json::object();  ///< mode-specific summary fields
@@ -45,6 +46,9 @@ struct RunHooks {
   /// Receives stats.csv as it is produced: the header, then rows (the hierarchical mode's
   /// high-level rows after all the low-level ones), so it never accumulates in memory.
   std::function<void(const std::string&)> write_stats;
+  /// Before the final map is exported (if set): a non-empty reason (a limit it would exceed)
+  /// leaves RunOutput::grid empty and becomes RunOutput::export_refused.
+  std::function<std::string()> before_export;
 };
 
 /// Both throw UserError naming the log and the step if a step fails.

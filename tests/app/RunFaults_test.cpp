@@ -564,10 +564,76 @@ TEST(RunFaults, OctomapLargerThanTheMemoryLimitIsRefusedNotBuilt) {
       dir);
   expectCleanFailure(r, (out / "map.bt").string() + ": ");
   EXPECT_NE(r.err.find("[output] octomap_height_m"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("not written: map.bt"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out / "map.bt"));
   EXPECT_EQ(tumPoses(out / "trajectory.tum"), 300u);
+  for (const char* f : {"map.png", "map_path.png", "map.gridmap.gz", "map.pgm", "map.yaml"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  // A limit, not a failure: the summary says so and names the output left out.
   const std::string summary = summaryOf(out);
-  EXPECT_NE(summary.find("\"status\": \"failed\""), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"status\": \"stopped at a limit\""), std::string::npos) << summary;
+  EXPECT_EQ(jsonInt(summary, "steps_completed"), 300) << summary;
+  const auto nw = summary.find("\"outputs_not_written\": {");
+  ASSERT_NE(nw, std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"map.bt\": ", nw), std::string::npos) << summary;
+  EXPECT_EQ(summary.find("\"map.png\": ", nw), std::string::npos) << summary;
+  expectNoPartialFiles(out);
+  fs::remove_all(dir);
+}
+
+/// The rss_mb column of stats.csv, one value per step.
+std::vector<double> rssPerStep(const fs::path& stats) {
+  std::ifstream in(stats);
+  std::string line;
+  std::getline(in, line);
+  std::size_t column = 0;
+  for (std::size_t p = 0; p < line.find("rss_mb"); ++p) column += line[p] == ',';
+  std::vector<double> v;
+  while (std::getline(in, line)) {
+    std::size_t p = 0;
+    for (std::size_t c = 0; c < column; ++c) p = line.find(',', p) + 1;
+    v.push_back(std::strtod(line.c_str() + p, nullptr));
+  }
+  return v;
+}
+
+TEST(RunFaults, MemoryLimitMidRunStopsAtTheLimitAndKeepsTheMap) {
+  // The memory a run uses depends on the build (sanitizers, allocator): a first run measures
+  // it, and the limit is set between the resident memory at step 10 and at the end, plus the
+  // 12 MB the map writers take. The run must stop before a step, keeping the steps done and
+  // every output, the map included (the stop keeps room for its export).
+  const fs::path dir = tempDir("memory_mid_run");
+  const fs::path probe = dir / "probe", out = dir / "out";
+  const std::vector<std::string> base = {kDefault, "--set", "input.max_steps=200", "--set",
+                                         "output.progress=off"};
+  std::vector<std::string> a = base;
+  a.insert(a.end(), {"--out", probe.string()});
+  ASSERT_EQ(runToEnd(a, dir).exit.code, 0);
+  const std::vector<double> rss = rssPerStep(probe / "stats.csv");
+  ASSERT_EQ(rss.size(), 200u);
+  ASSERT_GT(rss.back(), rss[10] + 2) << "the run's memory does not grow: nothing to test";
+  const long limit = std::lround((rss[10] + rss.back()) / 2 + 12);
+  a = base;
+  a.insert(a.end(),
+           {"--set", "limits.max_memory_mb=" + std::to_string(limit), "--out", out.string()});
+  const Result r = runToEnd(a, dir);
+  expectCleanFailure(r, "[limits] max_memory_mb = " + std::to_string(limit) + " MB");
+  EXPECT_NE(r.err.find("stopped after"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("not written"), std::string::npos) << r.err;
+  const std::string summary = summaryOf(out);
+  EXPECT_NE(summary.find("\"completed\": false"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"status\": \"stopped at a limit\""), std::string::npos) << summary;
+  EXPECT_NE(summary.find("[limits] max_memory_mb"), std::string::npos) << summary;
+  EXPECT_EQ(summary.find("outputs_not_written"), std::string::npos) << summary;
+  const long done = jsonInt(summary, "steps_completed");
+  EXPECT_GT(done, 10) << summary;
+  EXPECT_LT(done, 200) << summary;
+  EXPECT_EQ(tumPoses(out / "trajectory.tum"), static_cast<std::size_t>(done));
+  EXPECT_EQ(tumPoses(out / "trajectory_filtered.tum"), static_cast<std::size_t>(done));
+  EXPECT_EQ(csvRows(out / "stats.csv"), static_cast<std::size_t>(done));
+  for (const char* f :
+       {"map.png", "map_path.png", "map.gridmap.gz", "map.pgm", "map.yaml", "map.bt", "config.ini"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
   expectNoPartialFiles(out);
   fs::remove_all(dir);
 }
