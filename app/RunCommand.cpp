@@ -116,7 +116,9 @@ RunOutput runMode(const RunSettings& s, const Log& log, const dpmap::MotionModel
                                  : "") +
              " the map export (" + megabytes(export_mb) +
              ") would take it over [limits] max_memory_mb = " + megabytes(limit_mb);
-    const std::string why = bounds.checkStep(particles, u, scanReach(scan, no_return_trace_m));
+    const double reach_m = scanReach(scan, no_return_trace_m);
+    const std::string why = bounds.checkStep(particles, u, reach_m);
+    bounds.beginStep(reach_m);  // the motion model's proposals are checked against it too
     return why.empty() ? why : at + why;
   };
   hooks.on_step = [&](std::size_t done) {
@@ -134,8 +136,10 @@ RunOutput runMode(const RunSettings& s, const Log& log, const dpmap::MotionModel
     return std::unique_ptr<dpmap::SensorModel<Cell>>(
         std::make_unique<OwnedBoundedModel<Cell>>(make_sensor(scan, high), bounds));
   };
-  RunOutput r = s.mode == "hierarchical" ? runHierarchical<Cell>(s, log, motion, bounded, hooks)
-                                         : runFlat<Cell>(s, log, motion, bounded, hooks);
+  const BoundedMotionModel bounded_motion(motion, bounds);
+  RunOutput r = s.mode == "hierarchical"
+                    ? runHierarchical<Cell>(s, log, bounded_motion, bounded, hooks)
+                    : runFlat<Cell>(s, log, bounded_motion, bounded, hooks);
   progress.finish();
   return r;
 }

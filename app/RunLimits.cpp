@@ -150,6 +150,37 @@ std::string MapBounds::checkStep(const std::vector<dpmap::Particle>& particles,
   return {};
 }
 
+void MapBounds::beginStep(double reach_m) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  step_reach_m_ = reach_m;
+  step_box_ = Box{};
+}
+
+std::string MapBounds::propose(const dpmap::Pose2& pose) {
+  if (!pose.isFinite()) return {};
+  // Cell indices in double first, as in checkStep.
+  const double lim = 2147483000.0;
+  std::lock_guard<std::mutex> lock(mutex_);
+  const double r = step_reach_m_;
+  const double cx0 = std::floor((pose.x_m - r) / res_), cy0 = std::floor((pose.y_m - r) / res_);
+  const double cx1 = std::floor((pose.x_m + r) / res_), cy1 = std::floor((pose.y_m + r) / res_);
+  if (!(cx0 > -lim && cy0 > -lim && cx1 < lim && cy1 < lim))
+    return "a particle would be at x " + metres(pose.x_m) + ", y " + metres(pose.y_m) +
+           ", outside the map's coordinate range at this resolution";
+  Box step = step_box_;
+  step.add(static_cast<int64_t>(cx0), static_cast<int64_t>(cy0));
+  step.add(static_cast<int64_t>(cx1), static_cast<int64_t>(cy1));
+  Box all = box_;
+  all.add(step);
+  if (all.cells() > max_cells_)
+    return "the motion model's proposals (odometry and its noise) would grow the map to " +
+           describe(all) + ", more than [limits] max_map_cells = " + std::to_string(max_cells_) +
+           " (a particle at x " + metres(pose.x_m) + ", y " + metres(pose.y_m) + ", sensor reach " +
+           metres(r) + ")";
+  step_box_ = step;
+  return {};
+}
+
 void MapBounds::include(const Box& written) {
   std::lock_guard<std::mutex> lock(mutex_);
   Box next = box_;

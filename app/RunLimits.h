@@ -86,6 +86,13 @@ class MapBounds {
   /// them keep the map within the limit. Returns an empty string if so, else why not.
   std::string checkStep(const std::vector<dpmap::Particle>& particles, const dpmap::Pose2& odometry,
                         double reach_m) const;
+  /// Starts a step whose scan reaches `reach_m` around the robot: the step's proposals' box is
+  /// emptied.
+  void beginStep(double reach_m);
+  /// Adds a pose the motion model proposed this step, widened by the step's reach, to the
+  /// step's box. Returns an empty string if the map's box with the step's still fits the
+  /// limit, else why not. A pose that is not finite is left to the filter to refuse.
+  std::string propose(const dpmap::Pose2& pose);
   /// Records the cells of one insert, or throws UserError if they break the limit.
   void include(const Box& written);
   Box box() const;
@@ -99,6 +106,36 @@ class MapBounds {
   double res_;
   mutable std::mutex mutex_;
   Box box_;
+  double step_reach_m_ = 0;
+  Box step_box_;  // this step's proposals, widened by step_reach_m_
+};
+
+/// Thrown by a motion model to refuse a step before the filter has changed (the proposals are
+/// all drawn before anything else: dpmap::ParticleFilter::processStep): the run stops before
+/// that step, keeping the steps done, as when RunHooks::before_step gives a reason.
+struct StepRefused : UserError {
+  using UserError::UserError;
+};
+
+/// Wraps a motion model: every pose it samples goes through MapBounds::propose, and one that
+/// would grow the map beyond max_map_cells (e.g. a teleport the motion noise spreads over
+/// kilometres) throws StepRefused, so the map limit stops the run between two steps even when
+/// the particles' noise-free poses, checked before the step, fitted.
+class BoundedMotionModel final : public dpmap::MotionModel {
+ public:
+  BoundedMotionModel(const dpmap::MotionModel& inner, MapBounds& bounds)
+      : inner_(inner), bounds_(bounds) {}
+  dpmap::Pose2 sample(const dpmap::Pose2& from, const dpmap::Pose2& odometry,
+                      dpmap::Rng& rng) const override {
+    const dpmap::Pose2 p = inner_.sample(from, odometry, rng);
+    const std::string why = bounds_.propose(p);
+    if (!why.empty()) throw StepRefused(why);
+    return p;
+  }
+
+ private:
+  const dpmap::MotionModel& inner_;
+  MapBounds& bounds_;
 };
 
 /// The memory (MB) the map exports' rasters need for the map of `bounds` exported at

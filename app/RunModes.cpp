@@ -1,5 +1,6 @@
 #include "app/RunModes.h"
 
+#include "app/RunLimits.h"
 #include "dpmap/Hierarchy.h"
 #include "dpmap/ParticleFilter.h"
 
@@ -71,10 +72,13 @@ dpmap::Pose2 increment(const Log& log, std::size_t t) {
 }
 
 /// Runs one filter step; a failure inside it becomes a UserError naming the log and the step.
+/// A refused step (StepRefused, thrown before the filter changed) stays a StepRefused.
 template <class F>
 dpmap::StepStats guardedStep(const Log& log, std::size_t t, F&& f) {
   try {
     return f();
+  } catch (const StepRefused& e) {
+    throw StepRefused(log.path + ": step " + std::to_string(log.sourceStep(t)) + ": " + e.what());
   } catch (const std::exception& e) {
     throw UserError(log.path + ": step " + std::to_string(log.sourceStep(t)) + ": " + e.what());
   }
@@ -108,8 +112,13 @@ RunOutput runFlat(const RunSettings& s, const Log& log, const dpmap::MotionModel
     out.stop_reason = hooks.before_step(t, pf.particles(), u, scan);
     if (!out.stop_reason.empty()) break;
     const auto sensor = make_sensor(scan, false);
-    const dpmap::StepStats st =
-        guardedStep(log, t, [&] { return pf.processStep(u, motion, *sensor, rng); });
+    dpmap::StepStats st;
+    try {
+      st = guardedStep(log, t, [&] { return pf.processStep(u, motion, *sensor, rng); });
+    } catch (const StepRefused& e) {  // the filter is as it was after the last step
+      out.stop_reason = e.what();
+      break;
+    }
     out.filtered.push_back({step.timestamp_s, pf.particles()[pf.bestParticle()].pose});
     hooks.write_stats(statsRow(log.sourceStep(t), step.timestamp_s, st, "flat"));
     out.counters.resampled += st.resampled ? 1 : 0;
@@ -230,8 +239,14 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
       d.scans.push_back(std::move(scan));
       const auto sensor = make_sensor(d.scans.back(), false);
       // The first step of a segment moves from the previous segment's last pose (the origin).
-      const dpmap::StepStats st =
-          guardedStep(log, t, [&] { return low.processStep(u, motion, *sensor, low_rng); });
+      dpmap::StepStats st;
+      try {
+        st = guardedStep(log, t, [&] { return low.processStep(u, motion, *sensor, low_rng); });
+      } catch (const StepRefused& e) {  // the low level is as it was after the last step
+        d.scans.pop_back();
+        out.stop_reason = e.what();
+        break;
+      }
       d.low_best.push_back(low.particles()[low.bestParticle()].pose);
       hooks.write_stats(statsRow(log.sourceStep(t), step.timestamp_s, st, "low"));
       out.counters.resampled += st.resampled ? 1 : 0;

@@ -51,7 +51,8 @@ struct RunHooks {
   std::function<std::string()> before_export;
 };
 
-/// Both throw UserError naming the log and the step if a step fails.
+/// Both throw UserError naming the log and the step if a step fails. A step the motion model
+/// refuses (StepRefused, app/RunLimits.h) stops the run before it, as RunHooks::before_step.
 template <class Cell>
 RunOutput runFlat(const RunSettings& s, const Log& log, const dpmap::MotionModel& motion,
                   const SensorFactory<Cell>& make_sensor, const RunHooks& hooks);

@@ -118,7 +118,8 @@ class ParticleFilter {
   /// One generation of DP-SLAM. `odometry` is the odometry increment of the step in the robot
   /// frame; the observation is bound to `sensor`. `rng` advances by a fixed amount per step, and
   /// every particle draws from its own stream forked from it, so the result does not depend on
-  /// the number of threads.
+  /// the number of threads. If the motion model throws (a caller refusing a proposal), the
+  /// filter is left as it was before the step: only `rng` has advanced.
   StepStats processStep(const Pose2& odometry, const MotionModel& motion,
                         const SensorModel<Cell>& sensor, Rng& rng) {
     requireFinite(odometry, "ParticleFilter::processStep (odometry)");
@@ -161,11 +162,12 @@ class ParticleFilter {
   ///   insert(from, pose, tag, update) writes the observation into the new node's map;
   /// `from` is the pose of the particle the proposal was drawn from. With `insert_deltas`,
   /// insert is called in parallel with update = a DeltaRecorder (SensorModel::insertsDeltas).
+  /// Nothing but scratch buffers changes until every proposal is drawn: if sample throws, the
+  /// filter is as it was (only `rng` has advanced).
   template <class Sample, class Score, class Insert, class Prescore = NoPrescore>
   StepStats generation(Sample&& sample, Score&& score, Insert&& insert, bool insert_deltas,
                        Rng& rng, Prescore&& prescore = {}) {
     StepStats st;
-    ++generation_;
     rng();  // new per-particle streams for this generation
     const std::size_t P = particles_.size(), K = opt_.proposals_per_particle, N = P * K;
     proposals_.resize(N);
@@ -184,6 +186,7 @@ class ParticleFilter {
     });
     auto t1 = Clock::now();
     st.predict_s = seconds(t0, t1);
+    ++generation_;  // every proposal drawn: from here on the step changes the filter
 
     // 2. Weight against each particle's own map: w_t ∝ w_{t-1} p(z_t | x_t, m_{t-1})
     //    (thesis eq. 16-17 for the binary sonar model, DP-SLAM 2.0 eq. for penetration).

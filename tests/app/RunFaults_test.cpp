@@ -516,6 +516,44 @@ TEST(RunFaults, TeleportWithTheJumpCheckOffStopsAtTheMapLimit) {
   fs::remove_all(dir);
 }
 
+TEST(RunFaults, TeleportThatTheMotionNoiseSpreadsStopsAtTheMapLimitBeforeTheStep) {
+  // The same 5 km teleport under the default limit (10^8 cells): the particles' noise-free
+  // poses fit, but the motion noise of a 5 km move spreads the proposals over kilometres, so
+  // the map would outgrow the limit while the step is drawn. The step is refused before the
+  // filter changes: the run stops as before a step, keeping steps 0-11 (flat and hierarchical).
+  for (const std::string mode : {"flat", "hierarchical"}) {
+    SCOPED_TRACE(mode);
+    const fs::path dir = tempDir("teleport_noise_" + mode);
+    const fs::path log = dir / "jump.clf", out = dir / "out";
+    writeCarmen(
+        log, 25, "", [](int, int k) { return 1.0 + 0.01 * k; },
+        [](int i) { return i < 12 ? 0.05 * i : 5000.0 * (1 + 0.001 * i); });
+    const Result r =
+        runToEnd(laserRun(log, out,
+                          {"--set", "limits.max_odometry_jump_m=0", "--set", "filter.mode=" + mode,
+                           "--set", "hierarchy.segment_steps=5"}),
+                 dir);
+    expectCleanFailure(r, log.string() + ": step 12");
+    EXPECT_NE(r.err.find("[limits] max_map_cells = 100000000"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("stopped after 12 of 25 steps"), std::string::npos) << r.err;
+    const std::string summary = summaryOf(out);
+    EXPECT_NE(summary.find("\"completed\": false"), std::string::npos) << summary;
+    EXPECT_NE(summary.find("\"status\": \"stopped at a limit\""), std::string::npos) << summary;
+    EXPECT_NE(summary.find("[limits] max_map_cells"), std::string::npos) << summary;
+    EXPECT_EQ(jsonInt(summary, "steps_completed"), 12) << summary;
+    EXPECT_LE(jsonInt(summary, "map_cells"), 100000000) << summary;
+    EXPECT_EQ(tumPoses(out / "trajectory.tum"), 12u);
+    EXPECT_EQ(tumPoses(out / "trajectory_filtered.tum"), 12u);
+    EXPECT_EQ(csvRows(out / "stats.csv"), mode == "flat" ? 12u : 12u + 3u);  // + high level
+    for (const char* f : {"map.png", "map_path.png", "map.gridmap.gz", "map.pgm", "map.yaml",
+                          "map.bt", "config.ini"})
+      EXPECT_TRUE(fs::exists(out / f)) << f;
+    EXPECT_FALSE(cv::imread((out / "map.png").string()).empty());
+    expectNoPartialFiles(out);
+    fs::remove_all(dir);
+  }
+}
+
 TEST(RunFaults, MapLimitStopsTheTrackMidRun) {
   // Before each step the particles' box, widened by the sensor reach (5.2 m here), must fit:
   // the track's first 400 steps need 45,600 cells at 5 cm; allow 45,000.

@@ -10,6 +10,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -125,6 +126,55 @@ TEST(ParticleFilter, BitIdenticalForAnyThreadCount) {
     EXPECT_TRUE(
         samePoses(one.particles, run(64, threads, 21, ResamplingScheme::kStratified).particles))
         << threads << " threads";
+}
+
+// A motion model that refuses every proposal beyond x = limit (as the app refuses a step that
+// would grow the map beyond its limit).
+class RefusingOdometry : public MotionModel {
+ public:
+  explicit RefusingOdometry(double limit_x) : limit_x_(limit_x) {}
+  Pose2 sample(const Pose2& from, const Pose2& u, Rng& rng) const override {
+    const Pose2 p = NoisyOdometry(0.2).sample(from, u, rng);
+    if (p.x_m > limit_x_) throw std::runtime_error("refused");
+    return p;
+  }
+
+ private:
+  double limit_x_;
+};
+
+TEST(ParticleFilter, AMotionModelThatThrowsLeavesTheFilterAsItWas) {
+  for (std::size_t threads : {1u, 3u}) {
+    FilterOptions opt;
+    opt.particles = 20;
+    opt.threads = threads;
+    ParticleFilter<BinaryCell> pf(opt, {0, 0, 0});
+    const NoisyOdometry motion(0.2);
+    Rng rng(4);
+    for (int t = 1; t <= 10; ++t)
+      pf.processStep({0.1, 0, 0}, motion, WallSensor(10.0 - 0.1 * t, 10.0), rng);
+    const std::vector<Particle> before = pf.particles();
+    const std::size_t best = pf.bestParticle(), entries = pf.map().entryCount();
+    const std::size_t nodes = pf.map().tree().size();
+    const auto path = pf.path(best);
+    EXPECT_THROW(pf.processStep({50.0, 0, 0}, RefusingOdometry(20.0), WallSensor(1.0, 10.0), rng),
+                 std::runtime_error);
+    EXPECT_TRUE(samePoses(pf.particles(), before));
+    EXPECT_EQ(pf.generationCount(), 10u);
+    EXPECT_EQ(pf.bestParticle(), best);
+    EXPECT_EQ(pf.map().entryCount(), entries);
+    EXPECT_EQ(pf.map().tree().size(), nodes);
+    const auto again = pf.path(best);
+    ASSERT_EQ(again.size(), path.size());
+    for (std::size_t i = 0; i < path.size(); ++i) {
+      EXPECT_EQ(again[i].generation, path[i].generation);
+      EXPECT_EQ(again[i].pose.x_m, path[i].pose.x_m);
+    }
+    // And it goes on as a filter does.
+    pf.processStep({0.1, 0, 0}, motion, WallSensor(8.9, 10.0), rng);
+    EXPECT_EQ(pf.generationCount(), 11u);
+    EXPECT_EQ(pf.path(pf.bestParticle()).back().generation, 11u);
+  }
 }
 
 TEST(ParticleFilter, SeveralProposalsPerParticle) {
