@@ -340,19 +340,32 @@ Sandbox& rawlogSandbox() {
     in.get();
     std::getline(in, path);
     o.isolate_rawlog = false;
-    double bytes = 0;
-    try {
-      InputFile f(path);
-      std::vector<char> buf(1 << 16);
-      while (const std::size_t n = f.read(buf.data(), buf.size())) bytes += static_cast<double>(n);
-    } catch (const UserError&) {
-      // A broken file: the parser below reports it, with the entry.
-    }
     // The run's own memory limit caps the budget, but never below the 16 MB any small
     // rawlog may need (more so under AddressSanitizer, whose allocator maps in large
     // chunks): a limit lower than that is the run's to report, with its key, at step 0,
     // not this reader's as a corrupt file.
     const double limit_mb = o.max_memory_mb > 0 ? o.max_memory_mb : 0.8 * machineMemoryMb();
+    // The data's size: a plain file's from the file system; a gzipped one's counted, but only
+    // up to where the budget reaches the limit (a small gzip can hold terabytes of zeros, and
+    // reading them all, before the parser finds the first bad object, took minutes).
+    const double cap_bytes = std::max(0.0, (limit_mb - 16.0) / 16.0) * 1048576.0 + 1.0;
+    double bytes = 0;
+    try {
+      InputFile f(path);
+      f.peek(1);
+      if (!f.compressed()) {
+        bytes = static_cast<double>(std::filesystem::file_size(path));
+      } else {
+        std::vector<char> buf(1 << 16);
+        while (bytes < cap_bytes)
+          if (const std::size_t n = f.read(buf.data(), buf.size()))
+            bytes += static_cast<double>(n);
+          else
+            break;
+      }
+    } catch (const std::exception&) {
+      // A broken file: the parser below reports it, with the entry.
+    }
     limitAddressSpaceGrowth(std::min(std::max(limit_mb, 16.0), 16.0 + 16.0 * bytes / 1048576.0));
     RawlogParser p(path, o);
     p.on_entry = report;

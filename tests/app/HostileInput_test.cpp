@@ -228,6 +228,26 @@ TEST(HostileInput, CharacterDevicesAsConfigOrLogAreRefused) {
   fs::remove_all(dir);
 }
 
+TEST(HostileInput, ZerosGivenAsARawlogAreAnErrorAtTheFirstEntry) {
+  // /dev/zero with the format given (no detection reads it first) is refused as a device; a
+  // regular file of zeros (here 1 TiB, sparse) fails at its first object, without reading the
+  // rest: the sandbox sized its memory budget by reading the whole file (about 1 s per GB).
+  const fs::path dir = tempDir("zero_rawlog");
+  const std::vector<std::string> rawlog = {"--set", "input.format=rawlog", "--set",
+                                           "limits.max_memory_mb=500"};
+  std::vector<std::string> extra = rawlog;
+  extra.insert(extra.end(), {"--set", "input.log=/dev/zero"});
+  expectRefused(runDpslam(shortRun(dir / "out", extra), dir),
+                {"/dev/zero: is a character device", "not a regular file"});
+  const std::string zeros = hugeLine(dir / "zeros.rawlog", off_t{1} << 40);
+  extra = rawlog;
+  extra.insert(extra.end(), {"--set", "input.log=" + zeros});
+  expectRefused(runDpslam(shortRun(dir / "out", extra), dir),
+                {zeros + ": entry 0: cannot deserialise"});
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
 TEST(HostileInput, EvalInputsThatAreNotRegularFilesAreRefused) {
   const fs::path dir = tempDir("eval_inputs");
   const std::string fifo = makeFifo(dir / "input.fifo");
