@@ -19,6 +19,7 @@
 #include "app/LogReader.h"
 #include "app/Plot.h"
 #include "app/Report.h"
+#include "app/Signals.h"
 #include "app/TrajectoryIO.h"
 
 #include <sys/wait.h>
@@ -52,6 +53,10 @@ Runs are single-threaded (filter.threads = 1) so parallel runs do not compete fo
 both methods are timed alike. A run that fails or crashes is recorded as failed with its error
 and the others go on. Started again, the batch skips finished runs; a run without a complete
 result (result.json with status ok and its summary.json completed) is run again from scratch.
+SIGINT, SIGTERM or SIGHUP to the batch (or to its process group) is forwarded to the running
+runs, which stop as 'dpslam run' does; the batch waits for them, records them as interrupted,
+writes results.csv and summary.md, and exits with 128 + the signal (a second signal ends every
+process at once). Started again, it runs the interrupted runs again.
 
 Writes in DIR ([batch] dir, or --out):
   runs/RUN_ID/     each run: config.in.ini, the method's outputs, child.log, result.json
@@ -167,6 +172,20 @@ double num(const Json& j, const char* k) {
 
 // ---- one run ----------------------------------------------------------------------------
 
+/// The status in a run folder's result.json, or "" if there is none readable.
+std::string resultStatus(const std::string& run_dir) {
+  const std::string p = (fs::path(run_dir) / "result.json").string();
+  std::error_code ec;
+  if (!fs::is_regular_file(p, ec)) return {};
+  try {
+    const Json j = Json::parse(readFileMaybeGz(p), p);
+    const Json* st = j.find("status");
+    return st && st->type() == Json::Type::String ? st->asString() : std::string();
+  } catch (const UserError&) {
+    return {};
+  }
+}
+
 ResultRow doRun(const Experiment& e, const BatchRun& run, const std::string& out) {
   const std::string run_dir = (fs::path(out) / "runs" / run.id).string();
   std::error_code ec;
@@ -198,9 +217,10 @@ ResultRow doRun(const Experiment& e, const BatchRun& run, const std::string& out
     const std::string cfg = (fs::path(run_dir) / "config.in.ini").string();
     writeFileAtomic(cfg, run.method == "dpslam" ? c.dpslam_ini : c.rbpf_ini);
     const std::string log = (fs::path(run_dir) / "child.log").string();
+    if (StopSignals::received() != 0) throw UserError("before the run started");
     const ChildResult ch =
         runChild({selfExecutable(), run.method == "dpslam" ? "run" : "rbpf", cfg, "--out", run_dir},
-                 log, log);
+                 log, log, ChildSignals::kForward);
     row.values["process_wall_s"] = ch.wall_s;
     row.values["cpu_s"] = ch.cpu_s();
     row.values["peak_rss_mb"] = ch.max_rss_mb;
@@ -249,6 +269,12 @@ ResultRow doRun(const Experiment& e, const BatchRun& run, const std::string& out
   } catch (const std::exception& ex) {
     row.status = "failed";
     row.error = ex.what();
+  }
+  // Stopped by a signal (forwarded to the method, which wrote what it completed): not a
+  // failure of the run, which is run again when the batch is.
+  if (const int sig = StopSignals::received(); sig != 0 && row.status != "ok") {
+    row.status = "interrupted";
+    row.error = std::string("interrupted by ") + StopSignals::name(sig) + ": " + row.error;
   }
   row.finished_at = nowIso();
   writeFileAtomic((fs::path(run_dir) / "result.json").string(), toJson(row).dump());
@@ -386,10 +412,13 @@ void writeCollected(const std::string& out, const std::vector<ResultRow>& rows) 
                              : names.empty()          ? std::string()
                                                       : *names.begin();
   Report rep("dpslam batch: " + fs::path(out).filename().string());
-  std::size_t ok = 0, failed = 0;
-  for (const auto& r : rows) (r.status == "ok" ? ok : failed)++;
+  std::size_t ok = 0, failed = 0, interrupted = 0;
+  for (const auto& r : rows)
+    (r.status == "ok" ? ok : r.status == "interrupted" ? interrupted : failed)++;
   rep.paragraph(std::to_string(rows.size()) + " runs: " + std::to_string(ok) + " ok, " +
-                std::to_string(failed) + " failed. Mean ± sample standard deviation (n − 1) " +
+                std::to_string(failed) + " failed" +
+                (interrupted ? ", " + std::to_string(interrupted) + " interrupted" : "") +
+                ". Mean ± sample standard deviation (n − 1) " +
                 "over the seeds of each configuration, ok runs only. Error = ATE RMSE where " +
                 "the dataset has a ground-truth trajectory, else the mean relation error, else " +
                 "the final pose error. Times and memory are the run's own process (wait4 " +
@@ -488,12 +517,18 @@ void writeCollected(const std::string& out, const std::vector<ResultRow>& rows) 
     plot(tim, "time per step", "time per step [ms]", "time_vs_" + xparam + "_" + safe + ".png");
   }
   if (hasSuite(rows)) writeSuite(out, rows, rep);
-  std::vector<std::string> fails;
+  std::vector<std::string> fails, stops;
   for (const auto& r : rows)
-    if (r.status != "ok") fails.push_back("`" + r.run_id + "`: " + r.error);
+    if (r.status != "ok")
+      (r.status == "interrupted" ? stops : fails).push_back("`" + r.run_id + "`: " + r.error);
   if (!fails.empty()) {
     rep.heading("Failed runs");
     rep.bullets(fails);
+  }
+  if (!stops.empty()) {
+    rep.heading("Interrupted runs");
+    rep.paragraph("Not finished: the batch run again runs them.");
+    rep.bullets(stops);
   }
   rep.paragraph("All rows: `results.csv`. Each run's outputs: `runs/RUN_ID/`.");
   writeFileAtomic((fs::path(out) / "summary.md").string(), rep.markdown());
@@ -507,11 +542,16 @@ int collect(const std::vector<std::string>& dirs) {
   }
   const auto merged = mergeResults(all);
   writeCollected(dirs.front(), merged);
-  std::size_t ok = 0;
-  for (const auto& r : merged) ok += r.status == "ok";
-  std::fprintf(stderr,
-               "dpslam batch: %zu runs (%zu ok, %zu failed) -> %s/results.csv, summary.md\n",
-               merged.size(), ok, merged.size() - ok, dirs.front().c_str());
+  std::size_t ok = 0, interrupted = 0;
+  for (const auto& r : merged) {
+    ok += r.status == "ok";
+    interrupted += r.status == "interrupted";
+  }
+  const std::string stopped =
+      interrupted ? ", " + std::to_string(interrupted) + " interrupted" : std::string();
+  std::fprintf(
+      stderr, "dpslam batch: %zu runs (%zu ok, %zu failed%s) -> %s/results.csv, summary.md\n",
+      merged.size(), ok, merged.size() - ok - interrupted, stopped.c_str(), dirs.front().c_str());
   return 0;
 }
 
@@ -572,9 +612,11 @@ int batchCommand(const Args& args) {
   if (!a.run_one.empty()) {
     for (const auto& r : runs)
       if (r.id == a.run_one) {
+        const StopSignals signals;  // forwarded to the method's process
         const ResultRow row = doRun(e, r, out_abs);
         std::fprintf(stderr, "dpslam batch: %s: %s%s%s\n", r.id.c_str(), row.status.c_str(),
                      row.error.empty() ? "" : ": ", row.error.c_str());
+        if (row.status == "interrupted") return StopSignals::exitCode(StopSignals::received());
         return row.status == "ok" ? 0 : 1;
       }
     throw UserError(a.experiment + ": no run '" + a.run_one + "' (see dpslam batch --list)");
@@ -666,19 +708,24 @@ int batchCommand(const Args& args) {
   const std::string self = selfExecutable();
   BatchProgress progress(runs.size(), finished);
   progress.setSkipped(finished);
+  // A stop signal is forwarded to the running runs (their own process groups: each gets it
+  // once), no run starts after it, and the batch waits for every run before it writes and ends.
+  const StopSignals signals;
   std::map<pid_t, const BatchRun*> running;
-  std::size_t next = 0, failed = 0;
+  std::size_t next = 0, failed = 0, interrupted = 0;
   progress.update(0, 0, "");
-  while (next < pending.size() || !running.empty()) {
-    while (next < pending.size() && static_cast<long>(running.size()) < jobs) {
+  while ((next < pending.size() && StopSignals::received() == 0) || !running.empty()) {
+    while (next < pending.size() && static_cast<long>(running.size()) < jobs &&
+           StopSignals::received() == 0) {
       const BatchRun* r = pending[next++];
       const std::string log = (fs::path(out_abs) / "logs" / (r->id + ".log")).string();
       std::error_code ec;
       fs::remove(log, ec);
-      const pid_t pid =
-          spawnChild({self, "batch", e.path, "--out", out_abs, "--run-one", r->id}, log, log);
+      const pid_t pid = spawnChild({self, "batch", e.path, "--out", out_abs, "--run-one", r->id},
+                                   log, log, ChildSignals::kForward);
       running[pid] = r;
     }
+    if (running.empty()) break;
     ChildResult cr;
     const pid_t pid = waitChild(-1, cr);
     if (pid < 0) break;
@@ -688,8 +735,10 @@ int batchCommand(const Args& args) {
     running.erase(it);
     const std::string run_dir = (fs::path(out_abs) / "runs" / r->id).string();
     RunState st = runState(run_dir);
-    if (st == RunState::NotDone) {
-      // The run process died before recording a result: record it as failed here.
+    const int sig = StopSignals::received();
+    if (st == RunState::NotDone && resultStatus(run_dir) != "interrupted") {
+      // The run process died before recording a result: record it here, as failed, or as
+      // interrupted if the batch was told to stop (the signal may have ended it first).
       const std::string log = (fs::path(out_abs) / "logs" / (r->id + ".log")).string();
       ResultRow row;
       row.run_id = r->id;
@@ -698,19 +747,33 @@ int batchCommand(const Args& args) {
       row.seed = r->seed;
       row.params = r->params;
       for (const auto& c : resultColumns()) row.values[c] = std::nan("");
-      row.status = "failed";
-      row.error = "run process " + cr.describe() + ": " + lastLine(log);
+      row.status = sig != 0 ? "interrupted" : "failed";
+      row.error = (sig != 0 ? std::string("interrupted by ") + StopSignals::name(sig) + ": " : "") +
+                  "run process " + cr.describe() + ": " + lastLine(log);
       row.finished_at = nowIso();
       ensureDirectory(run_dir);
       writeFileAtomic((fs::path(run_dir) / "result.json").string(), toJson(row).dump());
-      st = RunState::Failed;
+      if (sig == 0) st = RunState::Failed;
     }
     failed += st == RunState::Failed;
-    progress.finishOne();
-    progress.update(running.size(), failed, r->id + (st == RunState::Failed ? " FAILED" : " ok"));
+    interrupted += st == RunState::NotDone;
+    if (st != RunState::NotDone) progress.finishOne();
+    progress.update(running.size(), failed,
+                    r->id + (st == RunState::Failed    ? " FAILED"
+                             : st == RunState::NotDone ? " interrupted"
+                                                       : " ok"));
   }
   progress.end();
   collect({out_abs});
+  if (const int sig = StopSignals::received()) {
+    std::fprintf(stderr,
+                 "dpslam batch: interrupted by %s: %zu runs interrupted, %zu not started, %zu "
+                 "failed; no run is left running; run the batch again to resume (see "
+                 "%s/summary.md)\n",
+                 StopSignals::name(sig), interrupted, pending.size() - next, failed,
+                 out_abs.c_str());
+    return StopSignals::exitCode(sig);
+  }
   if (failed) {
     std::fprintf(stderr, "dpslam batch: %zu of %zu runs failed (see %s/summary.md)\n", failed,
                  pending.size(), out_abs.c_str());

@@ -8,13 +8,20 @@
 
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
 
 namespace fs = std::filesystem;
 
@@ -224,6 +231,136 @@ TEST(BatchRun, CollectMergesResultsFromSeveralMachines) {
   std::string err;
   EXPECT_EQ(dpslam("batch --collect " + (d / "nothing").string(), d, &err), 1);
   EXPECT_NE(err.find("neither a runs/ folder nor a results.csv"), std::string::npos) << err;
+}
+
+// --- Signals -------------------------------------------------------------------------------
+
+/// The pids of the processes (other than this one) whose command line mentions `needle`.
+std::vector<pid_t> processesMentioning(const std::string& needle) {
+  std::vector<pid_t> found;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator("/proc", ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    const pid_t pid = static_cast<pid_t>(std::stol(name));
+    if (pid == ::getpid()) continue;
+    std::string cmd = slurp(e.path() / "cmdline");
+    std::replace(cmd.begin(), cmd.end(), '\0', ' ');
+    // A zombie (exited, not yet reaped) holds no command line: it runs nothing.
+    if (cmd.find(needle) != std::string::npos) found.push_back(pid);
+  }
+  return found;
+}
+
+/// Starts `dpslam batch ARGS` in a process group of its own (as a shell starts a job), stderr
+/// to `err`.
+pid_t spawnBatch(const std::vector<std::string>& args, const fs::path& err) {
+  std::vector<std::string> argv = {DPSLAM_BINARY, "batch"};
+  argv.insert(argv.end(), args.begin(), args.end());
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::setpgid(0, 0);
+    const int fd = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) ::dup2(fd, 2);
+    const int devnull = ::open("/dev/null", O_RDWR);
+    if (devnull >= 0) ::dup2(devnull, 1);
+    std::vector<char*> cargv;
+    for (auto& a : argv) cargv.push_back(a.data());
+    cargv.push_back(nullptr);
+    ::execv(cargv[0], cargv.data());
+    ::_exit(127);
+  }
+  ::setpgid(pid, pid);
+  return pid;
+}
+
+/// Waits for `pid` at most `timeout_s`; its wait status, or -1 if it was still running (then
+/// it is killed).
+int waitAtMost(pid_t pid, double timeout_s) {
+  const auto t0 = std::chrono::steady_clock::now();
+  int status = 0;
+  while (::waitpid(pid, &status, WNOHANG) != pid) {
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > timeout_s) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &status, 0);
+      return -1;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return status;
+}
+
+/// Two whole-track DP-SLAM runs at once (about a minute each), stopped by `sig` sent to the
+/// batch alone or to its process group (Ctrl-C) once both are under way: every run stops as
+/// 'dpslam run' does, the batch waits for them, and when it exits nothing of it still runs.
+void checkBatchInterrupted(int sig, bool to_group, const std::string& name) {
+  const fs::path d = tempDir(std::string("signal_") + name + (to_group ? "_group" : ""));
+  const std::string exp = (d / "exp.ini").string();
+  std::ofstream(exp) << "[batch]\nseeds = 1 2\nmethods = dpslam\n[dataset.track]\nconfig = "
+                     << kSource << "/config/compare-track.ini\nset = output.progress=off\n";
+  const fs::path out = d / "out";
+  const std::vector<std::string> ids = {"track__dpslam__seed=1", "track__dpslam__seed=2"};
+  const pid_t pid = spawnBatch({exp, "--jobs", "2", "--out", out.string()}, d / "stderr.txt");
+  // Both runs under way: their summaries say "running" and they have done some steps.
+  for (int i = 0; i < 6000; ++i) {
+    bool both = true;
+    for (const auto& id : ids)
+      both = both &&
+             slurp(out / "runs" / id / "summary.json").find("\"running\"") != std::string::npos;
+    if (both) break;
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, WNOHANG), 0) << "the batch ended before it was stopped";
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  ASSERT_EQ(::kill(to_group ? -pid : pid, sig), 0);
+  const int status = waitAtMost(pid, 300);
+  // Nothing the batch started may outlive it (each process names the output folder).
+  const std::vector<pid_t> left = processesMentioning(out.string());
+  for (pid_t p : left) ::kill(p, SIGKILL);
+  const std::string err = slurp(d / "stderr.txt");
+  ASSERT_NE(status, -1) << "the batch did not end: " << err;
+  EXPECT_TRUE(left.empty()) << left.size() << " processes still running after the batch ended";
+  ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << WTERMSIG(status) << ": " << err;
+  EXPECT_EQ(WEXITSTATUS(status), 128 + sig) << err;
+  EXPECT_NE(err.find("dpslam batch: interrupted by " + name), std::string::npos) << err;
+  EXPECT_NE(err.find("2 runs interrupted, 0 not started"), std::string::npos) << err;
+  // Each run stopped cleanly and says so, and so do the batch's own outputs.
+  for (const auto& id : ids) {
+    SCOPED_TRACE(id);
+    const std::string summary = slurp(out / "runs" / id / "summary.json");
+    EXPECT_NE(summary.find("\"status\": \"interrupted\""), std::string::npos) << summary;
+    EXPECT_NE(summary.find("\"signal\": \"" + name + "\""), std::string::npos) << summary;
+    EXPECT_TRUE(fs::exists(out / "runs" / id / "trajectory.tum"));
+    const std::string result = slurp(out / "runs" / id / "result.json");
+    EXPECT_NE(result.find("\"status\": \"interrupted\""), std::string::npos) << result;
+    EXPECT_EQ(dpslam::runState((out / "runs" / id).string()), dpslam::RunState::NotDone);
+  }
+  const auto rows = results(out);
+  ASSERT_EQ(rows.size(), 2u);
+  for (const auto& r : rows) {
+    EXPECT_EQ(r.status, "interrupted") << r.run_id;
+    EXPECT_NE(r.error.find("interrupted by " + name), std::string::npos) << r.error;
+  }
+  const std::string md = slurp(out / "summary.md");
+  EXPECT_NE(md.find("## Interrupted runs"), std::string::npos) << md;
+  EXPECT_EQ(md.find("## Failed runs"), std::string::npos) << md;
+  fs::remove_all(d);
+}
+
+TEST(BatchRun, SigtermToTheBatchAloneStopsAndWaitsForItsRuns) {
+  checkBatchInterrupted(SIGTERM, false, "SIGTERM");
+}
+
+TEST(BatchRun, SigintToTheBatchAloneStopsAndWaitsForItsRuns) {
+  checkBatchInterrupted(SIGINT, false, "SIGINT");
+}
+
+TEST(BatchRun, CtrlCToTheBatchsProcessGroupReachesEachRunOnce) {
+  // Sent to the group, the signal reaches the batch only (its runs have groups of their own)
+  // and the batch forwards it once: a second signal would have ended the runs at once,
+  // without their outputs.
+  checkBatchInterrupted(SIGINT, true, "SIGINT");
 }
 
 }  // namespace
