@@ -30,8 +30,9 @@ struct RunLimits {
   /// The map's bounding box may cover at most this many cells (map resolution). A step that
   /// would grow it further stops the run, keeping what was completed.
   int64_t max_map_cells = 100'000'000;
-  /// The run stops (keeping what was completed) once its resident memory exceeds this (MB);
-  /// from the config, 0 means 80 % of the machine's memory (or of the cgroup's limit).
+  /// Resident memory (MB): the run stops (keeping what was completed) before a step that would
+  /// leave no room under it for one more step and the map export (exportMemoryMb); from the
+  /// config, 0 means 80 % of the machine's memory (or of the cgroup's limit).
   double max_memory_mb = 0;
 };
 
