@@ -30,8 +30,9 @@ struct RunLimits {
   /// The map's bounding box may cover at most this many cells (map resolution). A step that
   /// would grow it further stops the run, keeping what was completed.
   int64_t max_map_cells = 100'000'000;
-  /// The run stops (keeping what was completed) once its resident memory exceeds this (MB);
-  /// from the config, 0 means 80 % of the machine's memory (or of the cgroup's limit).
+  /// Resident memory (MB): the run stops (keeping what was completed) before a step that would
+  /// leave no room under it for one more step and the map export (exportMemoryMb); from the
+  /// config, 0 means 80 % of the machine's memory (or of the cgroup's limit).
   double max_memory_mb = 0;
 };
 
@@ -42,6 +43,9 @@ RunLimits loadRunLimits(Config& cfg);
 /// Physical memory available to this process (MB): the smaller of MemTotal and the cgroup's
 /// memory limit, if any.
 double machineMemoryMb();
+
+/// "3.2 MB" / "120 MB" (one decimal below 10 MB), for messages about memory.
+std::string megabytes(double mb);
 
 /// Refuses (UserError naming the log, the step, its timestamp and the key) a log whose
 /// odometry jumps by more than limits.max_odometry_jump_m between consecutive steps, or that
@@ -83,6 +87,13 @@ class MapBounds {
   /// them keep the map within the limit. Returns an empty string if so, else why not.
   std::string checkStep(const std::vector<dpmap::Particle>& particles, const dpmap::Pose2& odometry,
                         double reach_m) const;
+  /// Starts a step whose scan reaches `reach_m` around the robot: the step's proposals' box is
+  /// emptied.
+  void beginStep(double reach_m);
+  /// Adds a pose the motion model proposed this step, widened by the step's reach, to the
+  /// step's box. Returns an empty string if the map's box with the step's still fits the
+  /// limit, else why not. A pose that is not finite is left to the filter to refuse.
+  std::string propose(const dpmap::Pose2& pose);
   /// Records the cells of one insert, or throws UserError if they break the limit.
   void include(const Box& written);
   Box box() const;
@@ -96,19 +107,54 @@ class MapBounds {
   double res_;
   mutable std::mutex mutex_;
   Box box_;
+  double step_reach_m_ = 0;
+  Box step_box_;  // this step's proposals, widened by step_reach_m_
 };
 
-/// Refuses (UserError naming [output] export_resolution_m and [limits] max_memory_mb) a map
-/// export whose rasters (float grid, images, MRPT grid: about 16 bytes per exported cell) would
-/// not fit in the memory left under the limit.
-void checkExportMemory(const MapBounds& bounds, double export_resolution_m, const RunLimits& limits,
-                       double rss_mb);
+/// Thrown by a motion model to refuse a step before the filter has changed (the proposals are
+/// all drawn before anything else: dpmap::ParticleFilter::processStep): the run stops before
+/// that step, keeping the steps done, as when RunHooks::before_step gives a reason.
+struct StepRefused : UserError {
+  using UserError::UserError;
+};
 
-/// Refuses (UserError naming [output] octomap_height_m) an OctoMap export whose voxels
-/// (occupied cells x height / resolution, about 50 bytes each before pruning) would not fit
-/// in the memory left under the limit.
-void checkOctomapMemory(const std::string& path, std::size_t occupied_cells, double resolution_m,
-                        double height_m, const RunLimits& limits, double rss_mb);
+/// Wraps a motion model: every pose it samples goes through MapBounds::propose, and one that
+/// would grow the map beyond max_map_cells (e.g. a teleport the motion noise spreads over
+/// kilometres) throws StepRefused, so the map limit stops the run between two steps even when
+/// the particles' noise-free poses, checked before the step, fitted.
+class BoundedMotionModel final : public dpmap::MotionModel {
+ public:
+  BoundedMotionModel(const dpmap::MotionModel& inner, MapBounds& bounds)
+      : inner_(inner), bounds_(bounds) {}
+  dpmap::Pose2 sample(const dpmap::Pose2& from, const dpmap::Pose2& odometry,
+                      dpmap::Rng& rng) const override {
+    const dpmap::Pose2 p = inner_.sample(from, odometry, rng);
+    const std::string why = bounds_.propose(p);
+    if (!why.empty()) throw StepRefused(why);
+    return p;
+  }
+
+ private:
+  const dpmap::MotionModel& inner_;
+  MapBounds& bounds_;
+};
+
+/// The memory (MB) the map exports' rasters need for the map of `bounds` exported at
+/// `export_resolution_m`: about 16 bytes per exported cell (float grid, images, MRPT grid),
+/// plus 12 MB for the writers' libraries and buffers.
+double exportMemoryMb(const MapBounds& bounds, double export_resolution_m);
+
+/// Why the map export would not fit in the memory left under the limit with `rss_mb` in use
+/// (a message naming [output] export_resolution_m and [limits] max_memory_mb), or empty if it
+/// fits.
+std::string exportMemoryProblem(const MapBounds& bounds, double export_resolution_m,
+                                const RunLimits& limits, double rss_mb);
+
+/// Why an OctoMap export, whose voxels (occupied cells x height / resolution, about 50 bytes
+/// each before pruning) would not fit in the memory left under the limit with `rss_mb` in use
+/// (a message naming [output] octomap_height_m), or empty if it fits.
+std::string octomapMemoryProblem(std::size_t occupied_cells, double resolution_m, double height_m,
+                                 const RunLimits& limits, double rss_mb);
 
 /// The farthest a sensor model can write from the robot with this scan (m): the sensors'
 /// offsets plus the longest reading (no-return beams: min(max range, no_return_trace_m)),

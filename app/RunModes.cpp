@@ -1,5 +1,6 @@
 #include "app/RunModes.h"
 
+#include "app/RunLimits.h"
 #include "dpmap/Hierarchy.h"
 #include "dpmap/ParticleFilter.h"
 
@@ -71,10 +72,13 @@ dpmap::Pose2 increment(const Log& log, std::size_t t) {
 }
 
 /// Runs one filter step; a failure inside it becomes a UserError naming the log and the step.
+/// A refused step (StepRefused, thrown before the filter changed) stays a StepRefused.
 template <class F>
 dpmap::StepStats guardedStep(const Log& log, std::size_t t, F&& f) {
   try {
     return f();
+  } catch (const StepRefused& e) {
+    throw StepRefused(log.path + ": step " + std::to_string(log.sourceStep(t)) + ": " + e.what());
   } catch (const std::exception& e) {
     throw UserError(log.path + ": step " + std::to_string(log.sourceStep(t)) + ": " + e.what());
   }
@@ -108,8 +112,13 @@ RunOutput runFlat(const RunSettings& s, const Log& log, const dpmap::MotionModel
     out.stop_reason = hooks.before_step(t, pf.particles(), u, scan);
     if (!out.stop_reason.empty()) break;
     const auto sensor = make_sensor(scan, false);
-    const dpmap::StepStats st =
-        guardedStep(log, t, [&] { return pf.processStep(u, motion, *sensor, rng); });
+    dpmap::StepStats st;
+    try {
+      st = guardedStep(log, t, [&] { return pf.processStep(u, motion, *sensor, rng); });
+    } catch (const StepRefused& e) {  // the filter is as it was after the last step
+      out.stop_reason = e.what();
+      break;
+    }
     out.filtered.push_back({step.timestamp_s, pf.particles()[pf.bestParticle()].pose});
     hooks.write_stats(statsRow(log.sourceStep(t), step.timestamp_s, st, "flat"));
     out.counters.resampled += st.resampled ? 1 : 0;
@@ -124,7 +133,8 @@ RunOutput runFlat(const RunSettings& s, const Log& log, const dpmap::MotionModel
   for (const auto& pp : pf.path(best))
     if (pp.generation >= 1 && pp.generation <= out.steps_done)
       out.smoothed.push_back({log.steps[pp.generation - 1].timestamp_s, pp.pose});
-  if (out.steps_done > 0)
+  if (out.steps_done > 0 && hooks.before_export) out.export_refused = hooks.before_export();
+  if (out.steps_done > 0 && out.export_refused.empty())
     out.grid = exportMap(pf.map(), pf.particles()[best].node, s.sensor_opts.resolution_m,
                          s.export_resolution_m, exportStopLength(s, s.sensor_opts));
   out.summary.set("final_tree_nodes", pf.map().tree().size());
@@ -229,8 +239,14 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
       d.scans.push_back(std::move(scan));
       const auto sensor = make_sensor(d.scans.back(), false);
       // The first step of a segment moves from the previous segment's last pose (the origin).
-      const dpmap::StepStats st =
-          guardedStep(log, t, [&] { return low.processStep(u, motion, *sensor, low_rng); });
+      dpmap::StepStats st;
+      try {
+        st = guardedStep(log, t, [&] { return low.processStep(u, motion, *sensor, low_rng); });
+      } catch (const StepRefused& e) {  // the low level is as it was after the last step
+        d.scans.pop_back();
+        out.stop_reason = e.what();
+        break;
+      }
       d.low_best.push_back(low.particles()[low.bestParticle()].pose);
       hooks.write_stats(statsRow(log.sourceStep(t), step.timestamp_s, st, "low"));
       out.counters.resampled += st.resampled ? 1 : 0;
@@ -272,7 +288,8 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
       out.filtered.push_back(
           {log.steps[segs[k].first + i].timestamp_s, origin.compose(segs[k].low_best[i])});
   }
-  if (out.steps_done > 0)
+  if (out.steps_done > 0 && hooks.before_export) out.export_refused = hooks.before_export();
+  if (out.steps_done > 0 && out.export_refused.empty())
     out.grid = exportMap(hpf.map(), hpf.particles()[best].node, s.high_sensor_opts.resolution_m,
                          s.export_resolution_m, exportStopLength(s, s.high_sensor_opts));
   hooks.write_stats(high_stats);
