@@ -1,5 +1,6 @@
 // `dpslam eval`: scores an estimated trajectory against a ground-truth trajectory (ATE, RPE) or
-// against benchmark relations (Kümmerle et al. 2009), and a map PNG against a ground-truth map.
+// against benchmark relations (Kümmerle et al. 2009), the loop closure of a log that returns to
+// its start (app/LoopClosure.h), and a map PNG against a ground-truth map.
 // Prints a table on stdout and optionally writes the same numbers as JSON.
 
 #include "app/Commands.h"
@@ -8,12 +9,15 @@
 #include "app/EvalMetrics.h"
 #include "app/FileUtil.h"
 #include "app/Json.h"
+#include "app/LogReader.h"
+#include "app/LoopClosure.h"
 #include "app/Relations.h"
 
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <optional>
 #include <string>
 #include <utility>
@@ -30,8 +34,10 @@ Scores a SLAM result against ground truth. Give at least one of:
   --traj EST.tum --gt GT                absolute and relative trajectory error
   --traj EST.tum --relations F.relations
                                         Kuemmerle et al. 2009 relation error
+  --traj EST.tum --loop-log LOG        loop closure, for a log that ends where
+                                        it started and has no ground truth
   --map MAP.png --gt-map WORLD.png      occupancy map quality
-(--gt and --relations may be given together). A trajectory file is read in
+(--gt, --relations and --loop-log may be given together). A trajectory file is read in
 the format its column count tells, and the output names it:
   8 columns  TUM 't x y z qx qy qz qw' (heading = yaw of the quaternion; what
              dpslam writes)
@@ -60,6 +66,16 @@ relation options:
   --max-relation-dt S    use only relations with |t2 - t1| < S seconds (the
                          others are counted as excluded)
 
+loop-closure options (app/LoopClosure.h; one pose of --traj per log step):
+  --loop-log FILE        the laser log the trajectory was estimated from (any
+                         format dpslam reads); the score is the fraction of
+                         the late steps' laser endpoints, placed along the
+                         trajectory, that fall within one 5 cm cell of an
+                         endpoint of the early steps (the log's own odometry
+                         is scored alongside for reference)
+  --loop-early N         the early steps: the first N (default 50)
+  --loop-late N          the late steps: the last N (default 25)
+
 map options (pixels: < 100 occupied, > 200 free, otherwise unknown):
   --map FILE             estimated map PNG
   --gt-map FILE          ground-truth map PNG
@@ -77,7 +93,8 @@ output:
 )";
 
 struct EvalArgs {
-  std::string traj, gt, relations, map, gt_map, json;
+  std::string traj, gt, relations, loop_log, map, gt_map, json;
+  std::optional<std::size_t> loop_early, loop_late;
   bool align = false;
   std::optional<double> tolerance_s, rpe_delta_s, rpe_delta_m, max_relation_dt_s;
   std::optional<double> resolution_m, map_resolution_m, gt_resolution_m;
@@ -92,6 +109,13 @@ double parseNumber(const std::string& option, const std::string& text) {
   if (end == s || *end != '\0' || !std::isfinite(v) || errno == ERANGE)
     throw UserError(option + ": '" + text + "' is not a finite number");
   return v;
+}
+
+std::size_t stepCount(const std::string& option, const std::string& text) {
+  const double v = parseNumber(option, text);
+  if (!(v >= 1) || v != std::floor(v) || v > 1e9)
+    throw UserError(option + ": '" + text + "' is not a positive whole number of steps");
+  return static_cast<std::size_t>(v);
 }
 
 double requirePositive(const std::string& option, double v) {
@@ -133,6 +157,12 @@ EvalArgs parseArgs(const Args& args, bool& help) {
       a.gt = value("a TUM file");
     } else if (opt == "--relations") {
       a.relations = value("a .relations file");
+    } else if (opt == "--loop-log") {
+      a.loop_log = value("a laser log");
+    } else if (opt == "--loop-early") {
+      a.loop_early = stepCount(opt, value("steps"));
+    } else if (opt == "--loop-late") {
+      a.loop_late = stepCount(opt, value("steps"));
     } else if (opt == "--map") {
       a.map = value("a PNG file");
     } else if (opt == "--gt-map") {
@@ -169,14 +199,17 @@ EvalArgs parseArgs(const Args& args, bool& help) {
   }
   if (help) return a;
 
-  const bool traj_mode = !a.gt.empty() || !a.relations.empty();
+  const bool traj_mode = !a.gt.empty() || !a.relations.empty() || !a.loop_log.empty();
   const bool map_mode = !a.map.empty() || !a.gt_map.empty();
   if (!traj_mode && !map_mode && a.traj.empty())
     throw UserError(
-        "nothing to evaluate: give --traj with --gt and/or --relations, or --map with --gt-map "
-        "(see 'dpslam eval --help')");
-  if (!a.traj.empty() && !traj_mode) throw UserError("--traj needs --gt or --relations");
-  if (traj_mode && a.traj.empty()) throw UserError("--gt and --relations need --traj");
+        "nothing to evaluate: give --traj with --gt, --relations and/or --loop-log, or --map "
+        "with --gt-map (see 'dpslam eval --help')");
+  if (!a.traj.empty() && !traj_mode)
+    throw UserError("--traj needs --gt, --relations or --loop-log");
+  if (traj_mode && a.traj.empty()) throw UserError("--gt, --relations and --loop-log need --traj");
+  if (a.loop_log.empty() && (a.loop_early || a.loop_late))
+    throw UserError("--loop-early and --loop-late need --loop-log");
   if (map_mode && (a.map.empty() || a.gt_map.empty()))
     throw UserError("--map and --gt-map must be given together");
   if (a.gt.empty() && (a.align || a.rpe_delta_s || a.rpe_delta_m))
@@ -370,6 +403,53 @@ Json evalRelations(const EvalArgs& a, const TrajectoryFile& est_file) {
   return j;
 }
 
+Json evalLoopClosure(const EvalArgs& a, const TrajectoryFile& est_file) {
+  const Log log = readLog(a.loop_log, "auto", LogReadOptions{});
+  const std::size_t n = log.steps.size();
+  if (est_file.poses.size() != n)
+    throw UserError(a.traj + ": " + std::to_string(est_file.poses.size()) + " poses, but " +
+                    a.loop_log + " has " + std::to_string(n) +
+                    " steps (--loop-log needs one pose per step)");
+  const std::size_t early = a.loop_early.value_or(50), late = a.loop_late.value_or(25);
+  if (early + late > n)
+    throw UserError("--loop-early " + std::to_string(early) + " + --loop-late " +
+                    std::to_string(late) + " exceed the " + std::to_string(n) + " steps of " +
+                    a.loop_log);
+  std::vector<dpmap::Pose2> est, odom;
+  for (const StampedPose& p : est_file.poses) est.push_back(p.pose);
+  for (const LogStep& st : log.steps) odom.push_back(st.odometry);
+  // Returns at or beyond the log's own maximum range are never used (LoopClosure.cpp).
+  constexpr double kAnyRange = std::numeric_limits<double>::infinity();
+  constexpr double kCellM = 0.05;
+  const auto score = [&](const std::vector<dpmap::Pose2>& poses) {
+    return scanAgreement(log, poses, 0, early, n - late, n, kAnyRange, kCellM, 1);
+  };
+  const ScanAgreement s = score(est), o = score(odom);
+  std::printf(
+      "loop closure of %s on %s: endpoints of the last %zu steps within one %s m cell of "
+      "those of the first %zu\n",
+      a.traj.c_str(), a.loop_log.c_str(), late, Json::number(kCellM).c_str(), early);
+  std::printf("  %-24s %10s %10s %10s\n", "", "agreeing", "endpoints", "fraction");
+  std::printf("  %-24s %10zu %10zu %10s\n", "trajectory", s.agreeing, s.endpoints,
+              fmt(s.fraction(), "%.4f").c_str());
+  std::printf("  %-24s %10zu %10zu %10s\n", "odometry", o.agreeing, o.endpoints,
+              fmt(o.fraction(), "%.4f").c_str());
+  const auto agreementJson = [](const ScanAgreement& x) {
+    return Json::object()
+        .set("agreeing", x.agreeing)
+        .set("endpoints", x.endpoints)
+        .set("fraction", x.fraction());
+  };
+  Json j = Json::object();
+  j.set("log", a.loop_log)
+      .set("early_steps", early)
+      .set("late_steps", late)
+      .set("cell_m", kCellM)
+      .set("trajectory", agreementJson(s))
+      .set("odometry", agreementJson(o));
+  return j;
+}
+
 Json evalMap(const EvalArgs& a) {
   // Without any resolution both images are taken as the same pixel grid (unit cells).
   const double map_res = a.map_resolution_m.value_or(a.resolution_m.value_or(1.0));
@@ -432,14 +512,19 @@ int evalCommand(const Args& args) {
     report.set("trajectory", a.traj)
         .set("trajectory_format", describeTrajectoryFormat(est.format))
         .set("trajectory_poses", est.poses.size());
-    Json traj_report, rel_report;
+    Json traj_report, rel_report, loop_report;
     if (!a.gt.empty()) traj_report = evalTrajectory(a, est);
     if (!a.relations.empty()) {
       if (!a.gt.empty()) std::printf("\n");
       rel_report = evalRelations(a, est);
     }
+    if (!a.loop_log.empty()) {
+      if (!a.gt.empty() || !a.relations.empty()) std::printf("\n");
+      loop_report = evalLoopClosure(a, est);
+    }
     if (!traj_report.isNull()) report.set("ground_truth", std::move(traj_report));
     if (!rel_report.isNull()) report.set("relations", std::move(rel_report));
+    if (!loop_report.isNull()) report.set("loop_closure", std::move(loop_report));
   }
   if (!a.map.empty()) {
     if (!a.traj.empty()) std::printf("\n");

@@ -18,6 +18,7 @@
 #include <regex>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace dpslam {
 namespace {
@@ -83,7 +84,8 @@ TEST_F(EvalCommand, HelpDescribesEveryOption) {
   for (const char* opt :
        {"--traj", "--gt", "--relations", "--tolerance-s", "--align", "--rpe-delta-s",
         "--rpe-delta-m", "--max-relation-dt", "--map", "--gt-map", "--resolution",
-        "--map-resolution", "--gt-resolution", "--map-origin", "--gt-origin", "--json"})
+        "--map-resolution", "--gt-resolution", "--map-origin", "--gt-origin", "--json",
+        "--loop-log", "--loop-early", "--loop-late"})
     EXPECT_NE(out_.find(opt), std::string::npos) << opt;
 }
 
@@ -275,6 +277,49 @@ TEST_F(EvalCommand, BadCommandLines) {
   EXPECT_EQ(eval("--map " + t), 1);
   // --opt=value works too.
   EXPECT_EQ(eval("--traj=" + t + " --gt=" + t + " --rpe-delta-m=0.5 --align"), 0) << err_;
+}
+
+TEST_F(EvalCommand, LoopClosureOfLoop5sOdometry) {
+  // loop5.log's own odometry as a TUM trajectory (one pose per step): its score is the
+  // odometry's, a quarter of the late endpoints on the early walls (tests/app/Run_test.cpp).
+  const std::string log = DPSLAM_SOURCE_DIR "/datasets/loop5/loop5.log";
+  std::ifstream in(log);
+  std::string s, word;
+  char buf[256];
+  int steps = 0;
+  for (std::string line; std::getline(in, line);) {
+    std::istringstream ls(line);
+    double x = 0, y = 0, th = 0;
+    if (!(ls >> word) || word != "Odometry" || !(ls >> x >> y >> th)) continue;
+    std::snprintf(buf, sizeof(buf), "%.1f %.6f %.6f 0 0 0 %.12f %.12f\n", 0.1 * steps, x, y,
+                  std::sin(th / 2), std::cos(th / 2));
+    s += buf;
+    ++steps;
+  }
+  ASSERT_EQ(steps, 551);
+  const std::string t = write("odom.tum", s);
+  ASSERT_EQ(eval("--traj " + t + " --loop-log " + log + " --json " + path("l.json")), 0) << err_;
+  EXPECT_NE(out_.find("endpoints of the last 25 steps"), std::string::npos) << out_;
+  const std::string j = slurp(path("l.json"));
+  const std::regex frac(R"re("fraction": ([0-9.e+-]+))re");
+  std::vector<double> f;
+  for (auto it = std::sregex_iterator(j.begin(), j.end(), frac); it != std::sregex_iterator(); ++it)
+    f.push_back(std::stod((*it)[1]));
+  ASSERT_EQ(f.size(), 2u) << j;
+  EXPECT_NEAR(f[0], 0.254, 0.01) << j;
+  EXPECT_NEAR(f[0], f[1], 1e-9) << j;  // the trajectory is the odometry
+  // Other step ranges; a trajectory without one pose per step; the options alone.
+  ASSERT_EQ(eval("--traj " + t + " --loop-log " + log + " --loop-early 100 --loop-late 50"), 0)
+      << err_;
+  EXPECT_NE(out_.find("the last 50 steps"), std::string::npos) << out_;
+  EXPECT_EQ(eval("--traj " + tum("short.tum", 10, 0.0) + " --loop-log " + log), 1);
+  EXPECT_NE(err_.find("needs one pose per step"), std::string::npos) << err_;
+  EXPECT_EQ(eval("--traj " + t + " --loop-log " + log + " --loop-late 0"), 1);
+  EXPECT_NE(err_.find("not a positive whole number"), std::string::npos) << err_;
+  EXPECT_EQ(eval("--traj " + t + " --loop-log " + log + " --loop-early 500 --loop-late 100"), 1);
+  EXPECT_NE(err_.find("exceed the 551 steps"), std::string::npos) << err_;
+  EXPECT_EQ(eval("--traj " + t + " --gt " + t + " --loop-early 10"), 1);
+  EXPECT_NE(err_.find("--loop-early and --loop-late need --loop-log"), std::string::npos) << err_;
 }
 
 TEST_F(EvalCommand, MapAgainstGroundTruthMap) {
