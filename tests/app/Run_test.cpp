@@ -4,6 +4,7 @@
 #include "app/EvalIO.h"
 #include "app/EvalMetrics.h"
 #include "app/Evaluation.h"
+#include "app/Json.h"
 #include "app/LogReader.h"
 #include "app/LoopClosure.h"
 #include "app/Relations.h"
@@ -149,6 +150,42 @@ TEST(Run, SameSeedSameResultForAnyThreadCount) {
   EXPECT_EQ(slurp(a / "map.pgm"), slurp(b / "map.pgm"));
   EXPECT_NE(slurp(a / "trajectory.tum"), slurp(c / "trajectory.tum"));
   for (const auto& d : {a, b, c}) fs::remove_all(d);
+}
+
+// [filter] calibration_passes = 2: a first run whose path gives the odometry's heading errors,
+// then the run that counts, on the corrected odometry; stats.csv holds the last run's steps.
+TEST(Run, CalibrationPassesFitTheOdometrysHeadingErrorsAndRunAgain) {
+  const fs::path one = tempDir("calib_one"), two = tempDir("calib_two");
+  const std::string args = kDefault +
+                           " --set input.max_steps=300 --set filter.particles=30"
+                           " --set output.progress=off --set filter.threads=1";
+  ASSERT_EQ(run(args + " --out " + one.string(), one).code, 0);
+  const Result r = run(args + " --set filter.calibration_passes=2 --out " + two.string(), two);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto calibration = [](const fs::path& d) {
+    const dpslam::Json s = dpslam::Json::parse(slurp(d / "summary.json"), "summary.json");
+    EXPECT_EQ(s.find("status")->asString(), "completed");
+    return *s.find("odometry_calibration");
+  };
+  const dpslam::Json c1 = calibration(one), c2 = calibration(two);
+  EXPECT_EQ(c1.find("passes")->asDouble(), 1.0);
+  EXPECT_EQ(c1.find("rot_per_rad")->asDouble(), 0.0);
+  EXPECT_EQ(c1.find("drift_rad_per_m")->asDouble(), 0.0);
+  EXPECT_EQ(c2.find("passes")->asDouble(), 2.0);
+  // The track's odometry turns 1 % too much and drifts 5 mrad per metre (config/sim-track.ini):
+  // the fit from 30 s of the track has the rotation error's sign and a drift of that size.
+  const double rot = c2.find("rot_per_rad")->asDouble(),
+               drift = c2.find("drift_rad_per_m")->asDouble();
+  EXPECT_LT(rot, 0.0);
+  EXPECT_GT(rot, -0.05);
+  EXPECT_LT(std::abs(drift), 0.05);
+  // The second run is the result: one stats row per step, a path of its own.
+  std::istringstream stats(slurp(two / "stats.csv"));
+  std::size_t rows = 0;
+  for (std::string line; std::getline(stats, line);) rows += line.empty() ? 0 : 1;
+  EXPECT_EQ(rows, 301u);
+  EXPECT_NE(slurp(one / "trajectory.tum"), slurp(two / "trajectory.tum"));
+  for (const auto& d : {one, two}) fs::remove_all(d);
 }
 
 TEST(Run, TrackTrajectoryAgainstGroundTruthAndDeadReckoning) {
