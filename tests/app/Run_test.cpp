@@ -172,13 +172,14 @@ TEST(Run, CalibrationPassesFitTheOdometrysHeadingErrorsAndRunAgain) {
   EXPECT_EQ(c1.find("rot_per_rad")->asDouble(), 0.0);
   EXPECT_EQ(c1.find("drift_rad_per_m")->asDouble(), 0.0);
   EXPECT_EQ(c2.find("passes")->asDouble(), 2.0);
-  // The track's odometry turns 1 % too much and drifts 5 mrad per metre (config/sim-track.ini):
-  // the fit from 30 s of the track has the rotation error's sign and a drift of that size.
-  const double rot = c2.find("rot_per_rad")->asDouble(),
-               drift = c2.find("drift_rad_per_m")->asDouble();
-  EXPECT_LT(rot, 0.0);
-  EXPECT_GT(rot, -0.05);
-  EXPECT_LT(std::abs(drift), 0.05);
+  // The track's odometry turns 1 % too much and drifts 5 mrad per metre (config/sim-track.ini;
+  // the correction is minus those): 30 s of the track give -0.0087 / rad and -0.0051 / m.
+  const double rot = c2.find("rot_per_rad")->asDouble();
+  const double drift = c2.find("drift_rad_per_m")->asDouble();
+  EXPECT_GT(rot, -0.015);
+  EXPECT_LT(rot, -0.004);
+  EXPECT_GT(drift, -0.008);
+  EXPECT_LT(drift, -0.002);
   // The second run is the result: one stats row per step, a path of its own.
   std::istringstream stats(slurp(two / "stats.csv"));
   std::size_t rows = 0;
