@@ -245,6 +245,14 @@ void Config::applyOverride(const std::string& assignment, bool from_set) {
   const auto eq = assignment.find('=');
   if (dot == std::string::npos || eq == std::string::npos || dot > eq || dot == 0 || eq == dot + 1)
     throw UserError("--set '" + assignment + "': expected SECTION.key=value");
+  // Each value becomes one line of the effective config.ini: a newline in it wrote other keys
+  // and sections there (a config that no longer describes the run, or is refused when read
+  // back), and fromText refuses any other control character in a line as well.
+  for (const char ch : assignment)
+    if (static_cast<unsigned char>(ch) < 0x20 && ch != '\t')
+      throw UserError("--set " + quoted(assignment) + ": control character (byte " +
+                      std::to_string(static_cast<unsigned char>(ch)) +
+                      "): a config value is one line");
   const std::string section = trim(assignment.substr(0, dot));
   const std::string key = trim(assignment.substr(dot + 1, eq - dot - 1));
   const std::string value = trim(assignment.substr(eq + 1));

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -108,6 +109,30 @@ TEST(ConfigHardening, ValueEndingInABackslashBeforeACommentIsRefused) {
   } catch (const UserError& e) {
     EXPECT_NE(std::string(e.what()).find("may not end in"), std::string::npos) << e.what();
   }
+}
+
+TEST(ConfigHardening, SetValueWithAControlCharacterIsRefused) {
+  // `--set $'output.dir=x\n[filter]\nparticles = 77'` was accepted, and the effective
+  // config.ini then held a second [filter] particles (refused when run again: given twice);
+  // a '\r' there is refused by fromText. A value is one line, as in a config file.
+  for (const std::string& bad :
+       std::vector<std::string>{"output.dir=x\n[filter]\nparticles = 77", "output.dir=a\rb",
+                                std::string("input.log=a\0b", 13), "filter.seed=1\x1b"}) {
+    Config c = Config::fromText("[input]\nlog = x\n", "cfg.ini");
+    try {
+      c.applyOverride(bad);
+      ADD_FAILURE() << "accepted " << bad;
+    } catch (const UserError& e) {
+      const std::string m = e.what();
+      EXPECT_EQ(m.rfind("--set '", 0), 0u) << m;
+      EXPECT_NE(m.find("control character"), std::string::npos) << m;
+      EXPECT_EQ(m.find_first_of(std::string("\n\r\0\x1b", 4)), std::string::npos) << m;
+    }
+  }
+  // A tab is kept, as in a config file.
+  Config c = Config::fromText("[input]\nlog = x\n", "cfg.ini");
+  c.applyOverride("output.dir=a\tb");
+  EXPECT_EQ(c.getString("output", "dir", ""), "a\tb");
 }
 
 TEST(ConfigHardening, LongAndBinaryLinesAreQuotedShortOnOneLine) {
