@@ -94,7 +94,8 @@ TrajectoryFile parsePoses(const std::string& text, const std::string& origin,
     p.pose.y_m = v[2];
     if (*format == TrajectoryFormat::Tum) {
       const double qx = v[4], qy = v[5], qz = v[6], qw = v[7];
-      const double norm = std::sqrt(qx * qx + qy * qy + qz * qz + qw * qw);
+      // hypot: the squares of a component beyond 1e154 overflow to inf ("|q| = null").
+      const double norm = std::hypot(std::hypot(qx, qy), std::hypot(qz, qw));
       // A non-unit quaternion usually means the columns are not in TUM order.
       if (!(std::abs(norm - 1.0) <= 1e-3))
         throw UserError(lineWhere(origin, n) +

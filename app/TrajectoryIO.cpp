@@ -2,6 +2,7 @@
 
 #include "app/Config.h"
 #include "app/FileUtil.h"
+#include "app/Json.h"
 #include "app/LogReader.h"
 
 #include <cmath>
@@ -73,10 +74,11 @@ std::vector<StampedPose> readTum(const std::string& path) {
                         " is not a finite number: '" + std::string(f[i]) + "'");
     }
     const double qx = v[4], qy = v[5], qz = v[6], qw = v[7];
-    const double norm = std::sqrt(qx * qx + qy * qy + qz * qz + qw * qw);
+    // hypot: the squares of a component beyond 1e154 overflow to inf.
+    const double norm = std::hypot(std::hypot(qx, qy), std::hypot(qz, qw));
     if (std::fabs(norm - 1.0) > 1e-3)
       throw UserError(logio::where(path, line_no) +
-                      "quaternion is not of unit length (|q| = " + std::to_string(norm) + ")");
+                      "quaternion is not of unit length (|q| = " + Json::number(norm) + ")");
     StampedPose p;
     p.t_s = v[0];
     p.pose.x_m = v[1];

@@ -60,6 +60,21 @@ TEST(EvalIO, BadTumLinesNameFileAndLine) {
   EXPECT_THROW(readTumTrajectory("/nonexistent/est.tum"), UserError);
 }
 
+TEST(EvalIO, QuaternionOfHugeComponentsGivesItsLength) {
+  // Found by MutatedInput.EvalTrajectory: the squares of a 1e308 component overflowed and the
+  // error read "|q| = null".
+  EXPECT_EQ(tumError("0 0 0 0 0 0 1e308 1\n"),
+            "est.tum:1: quaternion is not of unit length (|q| = 1e+308)");
+  const std::string big = tumError("0 0 0 0 1e200 1e200 0 0\n");
+  EXPECT_EQ(big.rfind("est.tum:1: quaternion is not of unit length (|q| = 1.41421356", 0), 0u)
+      << big;
+  EXPECT_NE(big.find("e+200)"), std::string::npos) << big;
+  // Tiny components do not underflow to |q| = 0 either.
+  const std::string tiny = tumError("0 0 0 0 0 0 3e-200 4e-200\n");
+  EXPECT_EQ(tiny.rfind("est.tum:1: quaternion is not of unit length (|q| = 5", 0), 0u) << tiny;
+  EXPECT_NE(tiny.find("e-200)"), std::string::npos) << tiny;
+}
+
 std::string trajectoryError(const std::string& text) {
   try {
     parseTrajectoryFile(text, "gt.txt");

@@ -79,7 +79,10 @@ TEST_F(TumTest, StrictErrorsNameFileAndLine) {
   expect("1 2 3 0 0 0 0 1 9\n", ":1: ", "expected 8 fields");
   expect("1 2 x 0 0 0 0 1\n", ":1: ", "field 3");
   expect("1 2 nan 0 0 0 0 1\n", ":1: ", "not a finite");
-  expect("1 2 3 0 0 0 0 2\n", ":1: ", "unit length");
+  expect("1 2 3 0 0 0 0 2\n", ":1: ", "unit length (|q| = 2)");
+  // The squares of a 1e308 component overflow: the length is still given (it read "inf"),
+  // and in the shortest form (std::to_string printed 309 digits).
+  expect("1 2 3 0 0 0 1e308 1\n", ":1: ", "unit length (|q| = 1e+308)");
   EXPECT_THROW(dpslam::readTum(path("missing.tum")), UserError);
   EXPECT_THROW(dpslam::writeTum(path("x.tum"), {{NAN, {}}}), UserError);
 }
