@@ -247,7 +247,11 @@ bool InputFile::fill(std::size_t min_bytes) {
     const char* msg = gzerror(f, &err);
     if (n < 0 || (err != Z_OK && err != Z_BUF_ERROR)) {
       if (err == Z_ERRNO) throw UserError(path_ + ": read error: " + std::strerror(errno));
-      throw UserError(path_ + ": corrupt gzip data (" + (msg ? msg : "zlib error") + ")");
+      // zlib prefixes its message with the name given to gzdopen: "<fd:5>: ".
+      std::string why = msg && *msg ? msg : "zlib error";
+      if (why.rfind("<fd:", 0) == 0 && why.find(">: ") != std::string::npos)
+        why.erase(0, why.find(">: ") + 3);
+      throw UserError(path_ + ": corrupt gzip data (" + why + ")");
     }
     end_ += static_cast<std::size_t>(n);
     if (n == 0) {

@@ -86,7 +86,15 @@ TEST_F(FileUtilTest, CorruptGzipIsAnError) {
   for (std::size_t i = gz.size() / 3; i < gz.size() / 3 + 64; ++i)
     gz[i] = static_cast<char>(~gz[i]);
   writeRaw(path("bad.gz"), gz);
-  EXPECT_THROW(dpslam::readFileMaybeGz(path("bad.gz")), UserError);
+  try {
+    dpslam::readFileMaybeGz(path("bad.gz"));
+    ADD_FAILURE() << "accepted";
+  } catch (const UserError& e) {
+    // zlib's own name of the stream ("<fd:5>: ") is no name the user knows.
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind(path("bad.gz") + ": corrupt gzip data (", 0), 0u) << m;
+    EXPECT_EQ(m.find("<fd:"), std::string::npos) << m;
+  }
   // A wrong CRC in the trailer is caught too.
   std::string crc = gzipBytes("hello\n");
   crc[crc.size() - 6] = static_cast<char>(crc[crc.size() - 6] ^ 0x5a);
