@@ -14,7 +14,8 @@
 // Reproducing: every case prints its seed and mutations when it fails, and its input and
 // stderr are kept under the printed folder. DPSLAM_MUTATION_SEED=S changes the base seed
 // (default 1), DPSLAM_MUTATION_CASES=N the number of cases per kind (longer campaigns), and
-// DPSLAM_MUTATION_VERBOSE=1 prints every case's mutations and outcome.
+// DPSLAM_MUTATION_VERBOSE=1 prints every case's mutations and outcome, DPSLAM_MUTATION_KEEP=1
+// keeps every case's folder.
 
 #include "app/FileUtil.h"
 #include "app/GzOutput.h"
@@ -438,6 +439,7 @@ void checkKind(const Kind& kind) {
   const fs::path dir = dpslam::test::scratchDir("dpslam_mutated_", kind.name);
   const std::uint64_t seed = baseSeed();
   const int cases = casesPerKind();
+  const bool keep = std::getenv("DPSLAM_MUTATION_KEEP") != nullptr;
   // The unmutated slice must complete: else the mutations test nothing.
   {
     const fs::path c = dir / "unmutated";
@@ -475,12 +477,12 @@ void checkKind(const Kind& kind) {
     if (std::getenv("DPSLAM_MUTATION_VERBOSE"))
       std::printf("  case %d (%s) exit %d, %.2f s: %s", i, what.c_str(), r.code, r.seconds,
                   r.code == 0 ? "completed\n" : r.err.c_str());
-    if (::testing::Test::HasFailure() == failed_before) fs::remove_all(c);
+    if (::testing::Test::HasFailure() == failed_before && !keep) fs::remove_all(c);
   }
   std::printf("%s: %d cases (seed %llu), %d completed, %d refused; %.1f s in all, slowest %.2f s\n",
               kind.name.c_str(), cases, static_cast<unsigned long long>(seed), completed,
               cases - completed, total_s, slowest_s);
-  if (!::testing::Test::HasFailure()) fs::remove_all(dir);
+  if (!::testing::Test::HasFailure() && !keep) fs::remove_all(dir);
 }
 
 /// `dpslam run CONFIG` on `log` into `out`, short: few steps, five particles, one thread.
