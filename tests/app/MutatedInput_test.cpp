@@ -68,7 +68,7 @@ const std::string kRunMemoryLimit = "limits.max_memory_mb=512";
 /// Cases per kind: fewer under AddressSanitizer, where a run is several times slower.
 int casesPerKind() {
   if (const char* n = std::getenv("DPSLAM_MUTATION_CASES")) return std::max(1, std::atoi(n));
-  return kAsan ? 4 : 16;
+  return kAsan ? 6 : 24;
 }
 
 std::uint64_t baseSeed() {
@@ -161,6 +161,13 @@ class Rng {
  private:
   std::uint64_t s_;
 };
+
+/// FNV-1a of `s`: a kind's seed from its name, the same everywhere (std::hash is not).
+std::uint64_t fnv1a(const std::string& s) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (const char c : s) h = (h ^ static_cast<unsigned char>(c)) * 0x100000001b3ULL;
+  return h;
+}
 
 /// Bytes that break parsers: NUL, line ends, separators, signs, digits, high bytes.
 const char kHostileBytes[] = {'\0', '\n', '\r', ' ', '\t', '-', '+', '.',  'e',    '0',
@@ -454,7 +461,7 @@ void checkKind(const Kind& kind) {
   double slowest_s = 0, total_s = 0;
   int completed = 0;
   for (int i = 0; i < cases; ++i) {
-    Rng rng(seed * 1000003u + std::hash<std::string>{}(kind.name) + static_cast<unsigned>(i));
+    Rng rng(seed * 1000003u + fnv1a(kind.name) + static_cast<unsigned>(i));
     std::string what;
     std::string bytes = mutate(kind.base, rng, kind.text, what);
     if (kind.png_crcs) bytes = withPngCrcsFixed(bytes);
@@ -713,11 +720,12 @@ TEST(MutatedInput, EvalMapPngWithValidCrcs) {
   checkKind(k);
 }
 
-TEST(MutatedInput, EvalGroundTruthMapPng) {
+TEST(MutatedInput, EvalGroundTruthMapPngWithValidCrcs) {
   Kind k;
-  k.name = "eval_gt_map";
+  k.name = "eval_gt_map_crcs";
   k.file_name = "world.png";
   k.base = slurp(kTrackWorld);
+  k.png_crcs = true;  // as EvalMapPngWithValidCrcs
   k.eval = true;
   k.args = [](const std::string& in, const std::string& out) {
     return std::vector<std::string>{"eval",         "--map", kTrackWorld, "--gt-map", in,
