@@ -375,7 +375,10 @@ struct Kind {
   bool text = false;        ///< numbers are replaced (else 32-bit length fields)
   bool gzip_after = false;  ///< the mutated bytes are gzipped before they are written
   bool png_crcs = false;    ///< the mutated PNG's chunk CRCs are recomputed
-  bool eval = false;        ///< dpslam eval (else dpslam run)
+  /// A file (name, bytes) written unmutated beside the input, which the input names; an error
+  /// may name a path in the case's folder instead of the input.
+  std::pair<std::string, std::string> beside;
+  bool eval = false;  ///< dpslam eval (else dpslam run)
   /// The arguments, given the mutated file, the output folder (run) or JSON file (eval).
   std::function<std::vector<std::string>(const std::string& input, const std::string& out)> args;
 };
@@ -426,7 +429,11 @@ void expectCompleteOrOneLineError(const Kind& kind, const Result& r, const std::
     EXPECT_EQ(r.code, 1) << r.err;
     EXPECT_EQ(r.lines(), 1) << r.err;
     EXPECT_EQ(r.err.rfind("dpslam " + command + ": error: ", 0), 0u) << r.err;
-    EXPECT_NE(r.err.find(input), std::string::npos) << "the error does not name " << input;
+    const bool names_input = r.err.find(input) != std::string::npos;
+    const bool names_beside =
+        !kind.beside.first.empty() &&
+        r.err.find(fs::path(input).parent_path().string() + "/") != std::string::npos;
+    EXPECT_TRUE(names_input || names_beside) << "the error does not name " << input;
     if (kind.eval) {
       EXPECT_FALSE(fs::exists(out)) << "an eval that failed wrote " << out;
     } else if (fs::exists(out)) {
@@ -453,6 +460,7 @@ void checkKind(const Kind& kind) {
     fs::create_directories(c);
     const fs::path input = c / kind.file_name;
     kind.gzip_after ? writeGz(input, kind.base) : writeBytes(input, kind.base);
+    if (!kind.beside.first.empty()) writeBytes(c / kind.beside.first, kind.beside.second);
     const fs::path out = c / (kind.eval ? "eval.json" : "out");
     const Result r = runDpslam(kind.args(input.string(), out.string()), c);
     ASSERT_EQ(r.code, 0) << kind.name << ": the unmutated input fails: " << r.err;
@@ -469,6 +477,7 @@ void checkKind(const Kind& kind) {
     fs::create_directories(c);
     const fs::path input = c / kind.file_name;
     kind.gzip_after ? writeGz(input, bytes) : writeBytes(input, bytes);
+    if (!kind.beside.first.empty()) writeBytes(c / kind.beside.first, kind.beside.second);
     const fs::path out = c / (kind.eval ? "eval.json" : "out");
     const std::vector<std::string> args = kind.args(input.string(), out.string());
     std::string command = "dpslam";
@@ -595,11 +604,10 @@ TEST(MutatedInput, DpslamLog) {
 }
 
 TEST(MutatedInput, Config) {
-  // default.ini with its log made absolute (a slice of the track), a few steps and five
-  // particles written in the file itself, so that the mutations reach every key.
-  const fs::path dir = dpslam::test::scratchDir("dpslam_mutated_", "config_log");
-  const std::string log = (dir / "track.rawlog").string();
-  writeBytes(log, rawlogHead(kTrackRawlog, 16));
+  // default.ini with a few steps and five particles written in the file itself, so that the
+  // mutations reach every key; its log is a slice of the track beside it in each case's folder
+  // (a relative path, as a config's [input] paths are relative to its folder). An error about
+  // a log path that a mutation changed names that path (in the case's folder).
   std::string ini = slurp(kSource + "/config/default.ini");
   const auto replaceValue = [&](const std::string& key, const std::string& value) {
     const std::size_t at = ini.find("\n" + key + " = ");
@@ -607,7 +615,7 @@ TEST(MutatedInput, Config) {
     const std::size_t from = at + key.size() + 4;
     ini.replace(from, ini.find_first_of(" \n", from) - from, value);
   };
-  replaceValue("log", log);
+  replaceValue("log", "track.rawlog");
   replaceValue("max_steps", "8");
   replaceValue("particles", "5");
   replaceValue("threads", "1");
@@ -616,12 +624,12 @@ TEST(MutatedInput, Config) {
   k.name = "config";
   k.file_name = "config.ini";
   k.base = ini;
+  k.beside = {"track.rawlog", rawlogHead(kTrackRawlog, 16)};
   k.text = true;
   k.args = [](const std::string& in, const std::string& out) {
     return std::vector<std::string>{"run", in, "--set", kRunMemoryLimit, "--out", out};
   };
   checkKind(k);
-  fs::remove_all(dir);
 }
 
 // --- dpslam eval's inputs --------------------------------------------------------------------
