@@ -55,8 +55,8 @@ TEST(OdometryCalibration, TheCorrectionIsTheThesisMotionModelsSystematicPart) {
   const dpslam::models::OdometryErrorModel model(o);
   const OdometryBias bias{-0.03, 0.02};
   dpmap::Rng rng(3);
-  for (const Pose2& u : {Pose2{0.1, 0.02, 0.3}, Pose2{-0.05, 0.01, -0.2}, Pose2{0, 0, 1.0},
-                         Pose2{0.3, -0.1, 0}}) {
+  for (const Pose2& u :
+       {Pose2{0.1, 0.02, 0.3}, Pose2{-0.05, 0.01, -0.2}, Pose2{0, 0, 1.0}, Pose2{0.3, -0.1, 0}}) {
     const Pose2 want = model.sample({0, 0, 0}, u, rng), got = bias.corrected(u);
     EXPECT_NEAR(got.x_m, want.x_m, 1e-12);
     EXPECT_NEAR(got.y_m, want.y_m, 1e-12);
@@ -84,8 +84,8 @@ TEST(OdometryCalibration, CorrectedOdometryKeepsTheFirstPoseAndAZeroBiasChangesN
 
 TEST(OdometryCalibration, TheFitRecoversTheErrorsOfALoopFromANoisyPath) {
   const std::vector<Pose2> odometry = rectangleOdometry(4);
-  for (const OdometryBias truth : {OdometryBias{-0.01, -0.005}, OdometryBias{0.02, 0.003},
-                                   OdometryBias{0, 0}}) {
+  for (const OdometryBias truth :
+       {OdometryBias{-0.01, -0.005}, OdometryBias{0.02, 0.003}, OdometryBias{0, 0}}) {
     for (unsigned seed = 1; seed <= 3; ++seed) {
       const OdometryBias fit = fitOdometryBias(odometry, madePath(odometry, truth, 0.001, seed));
       // Standard errors: 0.001 rad of noise per step over 256 steps of 0.098 rad turned and
