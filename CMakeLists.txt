@@ -16,7 +16,7 @@ set(DPSLAM_SANITIZE "" CACHE STRING
 option(DPSLAM_BUILD_FUZZERS "Build the libFuzzer targets of tests/fuzz (needs clang)" OFF)
 # mimalloc (Debian's libmimalloc-dev) replaces the C library's malloc in the dpslam program: on
 # a 1,000-particle sonar run the resident size then follows the heap in use instead of growing
-# with the holes glibc's heap keeps (README, "Sanitizers, fuzzing, soak"). The sanitizers bring
+# with the holes glibc's heap keeps (docs/robustness.md, "How it is tested"). The sanitizers bring
 # their own allocator, so it is off with them.
 option(DPSLAM_MIMALLOC "Link the dpslam program with mimalloc" ON)
 

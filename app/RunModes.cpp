@@ -201,7 +201,7 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
   // highest low-level weight; right after a resampling (every step with K > 1 and the pool
   // selection) the weights are equal and that is the first particle, a draw from the low
   // level's posterior. 0.1.1's own choice, the best proposal of the segment's last step
-  // (ParticleFilter::bestParticle), measured worse (Intel 0.135 against 0.065 m, README).
+  // (ParticleFilter::bestParticle), measured worse (Intel 0.135 against 0.065 m).
   const auto seed = [&](const SegmentData& prev, dpmap::ParticleFilter<Cell>& low) {
     const auto& paths = prev.summary.paths;
     const auto best =

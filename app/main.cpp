@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
   // 2 MiB pages for the heap (transparent huge pages, asked for with madvise): a map's entries
   // spread over hundreds of MB and are read at random (fewer TLB misses is the likely reason;
   // this VM has no TLB counters to show it). 10,000 sonar particles: steps 250-300 7 % faster,
-  // 15 MB more resident (README, "Scoring in pose order"). MIMALLOC_LARGE_OS_PAGES=0 turns it
+  // 15 MB more resident (docs/benchmarks.md, "The allocator"). MIMALLOC_LARGE_OS_PAGES=0 turns it
   // off.
   if (!std::getenv("MIMALLOC_LARGE_OS_PAGES"))
     mi_option_set_enabled(mi_option_large_os_pages, true);

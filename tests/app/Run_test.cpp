@@ -302,8 +302,9 @@ TEST(RunSlow, OfficeLaserFlatAndHierarchicalAgainstDeadReckoning) {
   EXPECT_NEAR(dr, 3.107, 0.01);
   EXPECT_LT(e_flat, dr / 4) << "flat " << e_flat;  // several times smaller
   EXPECT_LT(e_hier, dr / 3) << "hierarchical " << e_hier;
-  // On this laser log flat mode is the better one (README, "Hierarchical mode"); on the sonar
-  // office hierarchical mode is (OfficeSonarHierarchicalNoWorseThanFlatWithTheSameParticles).
+  // On this laser log flat mode is the better one (docs/experiments.md, "Hierarchical mode"); on
+  // the sonar office hierarchical mode is
+  // (OfficeSonarHierarchicalNoWorseThanFlatWithTheSameParticles).
   std::printf("office ATE RMSE: dead reckoning %.3f m, flat %.3f m, hierarchical %.3f m\n", dr,
               e_flat, e_hier);
   // The hierarchical run's stats name both levels; its summary says which mode ran.
@@ -318,8 +319,8 @@ TEST(RunSlow, OfficeSonarHierarchicalNoWorseThanFlatWithTheSameParticles) {
   // config/office-sonar.ini as shipped: the whole office loop with the 16 sonars, hierarchical,
   // 30 low-level + 30 high-level particles; flat mode with the same budget of 60 beside it.
   // Measured (2026-12-18, seed 1): dead reckoning 3.107 m, flat 1.868 m, hierarchical 0.908 m.
-  // Over seeds 1-10 hierarchical is better at 8 (mean 1.319 m against 1.634 m; README), so this
-  // seed's order is the usual one.
+  // Over seeds 1-10 hierarchical is better at 8 (mean 1.319 m against 1.634 m;
+  // docs/experiments.md), so this seed's order is the usual one.
   const fs::path flat = tempDir("office_sonar_flat"), hier = tempDir("office_sonar_hier");
   const std::string cfg = kSource + "/config/office-sonar.ini --set output.progress=off";
   const Result a =
