@@ -120,9 +120,11 @@ std::string MrptCheckedConfig::readString(const std::string& section, const std:
   if (!ini_.keyExists(section, name))
     return ini_.read_string(section, name, defaultStr, failIfNotFound);
   const std::string value = trim(withoutComment(ini_.read_string(section, name, defaultStr)));
+  // A bad value is recorded and MRPT is given the default, so that no exception goes through
+  // MRPT's loaders (they leak what they were building); the caller reports firstError().
   const auto bad = [&](const std::string& why) {
     if (error_.empty()) error_ = where(section, name) + ": '" + value + "' " + why;
-    return UserError(error_);
+    return defaultStr;
   };
   const Kind kind = kindOfDefault(defaultStr);
   double v = 0;
@@ -135,15 +137,15 @@ std::string MrptCheckedConfig::readString(const std::string& section, const std:
     char* end = nullptr;
     errno = 0;
     const long long n = std::strtoll(value.c_str(), &end, 10);
-    if (value.empty() || end != value.c_str() + value.size()) throw bad("is not an integer");
-    if (errno == ERANGE || n < INT_MIN || n > INT_MAX) throw bad("is out of the integer range");
+    if (value.empty() || end != value.c_str() + value.size()) return bad("is not an integer");
+    if (errno == ERANGE || n < INT_MIN || n > INT_MAX) return bad("is out of the integer range");
     v = static_cast<double>(n);
   } else if (kind == Kind::Real) {
     char* end = nullptr;
     errno = 0;
     v = std::strtod(value.c_str(), &end);
-    if (value.empty() || end != value.c_str() + value.size()) throw bad("is not a number");
-    if (!std::isfinite(v) || errno == ERANGE) throw bad("is not a finite number");
+    if (value.empty() || end != value.c_str() + value.size()) return bad("is not a number");
+    if (!std::isfinite(v) || errno == ERANGE) return bad("is not a finite number");
   } else {
     // An enum (PF_algorithm, resamplingMethod) is read by name or number: a number is ranged.
     char* end = nullptr;
@@ -161,8 +163,8 @@ std::string MrptCheckedConfig::readString(const std::string& section, const std:
     min = 0;
     max = kMaxMapCount;
   }
-  if (!(v >= min)) throw bad("must be >= " + Json::number(min));
-  if (!(v <= max)) throw bad("must be <= " + Json::number(max));
+  if (!(v >= min)) return bad("must be >= " + Json::number(min));
+  if (!(v <= max)) return bad("must be <= " + Json::number(max));
   return value;
 }
 

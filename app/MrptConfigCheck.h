@@ -34,8 +34,10 @@ class MrptCheckedConfig final : public mrpt::config::CConfigFileBase {
   /// "ORIGIN [section] key", or the name given for it.
   std::string where(const std::string& section, const std::string& key) const;
 
-  /// The first value error raised in readString, if any: MRPT's loaders catch exceptions and
-  /// rethrow them wrapped in a stack trace, so the caller reports this one instead.
+  /// The first value error met in readString, if any. A bad value is not thrown through
+  /// MRPT's loaders (they leak what they were building, and rethrow wrapped in a stack trace):
+  /// readString gives MRPT the default and records the error, and the caller reports it once
+  /// the loader has returned.
   const std::string& firstError() const { return error_; }
 
   void getAllSections(std::vector<std::string>& sections) const override;

@@ -61,8 +61,11 @@ MrptRbpfSummary describeMrptRbpf(const std::string& ini_text, const std::string&
     throw UserError(origin + " [" + section +
                     "]: MRPT rejects the RBPF configuration: " + mrptErrorMessage(e));
   }
+  if (!ini.firstError().empty()) throw UserError(ini.firstError());
   // rbpf-slam skips this many log entries; dpslam's readers start at the first step.
-  if (ini.read_int(section, "rawlog_offset", 0) != 0)
+  const int rawlog_offset = ini.read_int(section, "rawlog_offset", 0);
+  if (!ini.firstError().empty()) throw UserError(ini.firstError());
+  if (rawlog_offset != 0)
     throw UserError(ini.where(section, "rawlog_offset") +
                     ": dpslam rbpf reads the log from its first entry (give 0, and cut the log "
                     "with MRPT's rawlog-edit instead)");

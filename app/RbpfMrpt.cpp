@@ -17,6 +17,7 @@ mrpt::slam::CMetricMapBuilderRBPF::TConstructionOptions loadMrptRbpfOptions(
     throw UserError(origin + " [" + section +
                     "]: MRPT rejects the RBPF configuration: " + mrptErrorMessage(e));
   }
+  if (!ini.firstError().empty()) throw UserError(ini.firstError());
   ini.read_int(section, "rawlog_offset", 0);  // checked by describeMrptRbpf
   std::vector<std::string> all, sections;
   ini.getAllSections(all);
