@@ -20,6 +20,7 @@
 #include "app/FileUtil.h"
 #include "app/GzOutput.h"
 #include "app/TrajectoryIO.h"
+#include "tests/app/BoundedRun.h"
 #include "tests/app/Sanitized.h"
 #include "tests/app/TestFiles.h"
 
@@ -78,68 +79,13 @@ std::uint64_t baseSeed() {
 
 // --- The child -------------------------------------------------------------------------------
 
-struct Result {
-  bool exited = false;  ///< normal exit (else killed by a signal)
-  int code = -1;        ///< exit code, or the signal that killed it
-  bool timed_out = false;
-  double seconds = 0;
-  long max_resident_kb = 0;
-  std::string err;
-  int lines() const { return static_cast<int>(std::count(err.begin(), err.end(), '\n')); }
-};
+using Result = dpslam::test::BoundedResult;
 
 /// Runs `dpslam ARGS` in `dir`, stderr to dir/stderr.txt, under kAddressSpaceBytes; killed
 /// after kTimeoutS.
 Result runDpslam(const std::vector<std::string>& args, const fs::path& dir) {
-  std::vector<std::string> argv = {DPSLAM_BINARY};
-  argv.insert(argv.end(), args.begin(), args.end());
-  const fs::path err = dir / "stderr.txt";
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    if (::chdir(dir.c_str()) != 0) ::_exit(126);
-    const int fd = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) ::dup2(fd, 2);
-    const int devnull = ::open("/dev/null", O_RDWR);
-    if (devnull >= 0) {
-      ::dup2(devnull, 0);
-      ::dup2(devnull, 1);
-    }
-    if (!kAsan) {
-      struct rlimit rl {};
-      rl.rlim_cur = rl.rlim_max = kAddressSpaceBytes;
-      ::setrlimit(RLIMIT_AS, &rl);
-    }
-    std::vector<char*> cargv;
-    for (auto& a : argv) cargv.push_back(a.data());
-    cargv.push_back(nullptr);
-    ::execv(cargv[0], cargv.data());
-    ::_exit(127);
-  }
-  Result r;
-  const auto t0 = std::chrono::steady_clock::now();
-  const auto elapsed = [&] {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  };
-  int status = 0;
-  struct rusage usage {};
-  for (;;) {
-    if (::wait4(pid, &status, WNOHANG, &usage) == pid) break;
-    if (elapsed() > kTimeoutS) {
-      ::kill(pid, SIGKILL);
-      ::wait4(pid, &status, 0, &usage);
-      r.timed_out = true;
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  r.seconds = elapsed();
-  r.max_resident_kb = usage.ru_maxrss;
-  if (!r.timed_out) {
-    r.exited = WIFEXITED(status);
-    r.code = r.exited ? WEXITSTATUS(status) : WTERMSIG(status);
-  }
-  r.err = slurp(err);
-  return r;
+  return dpslam::test::runBounded(args, dir, kTimeoutS, kAddressSpaceBytes,
+                                  std::chrono::milliseconds(5));
 }
 
 // --- Mutations -------------------------------------------------------------------------------
