@@ -53,16 +53,17 @@ GridExport exportMap(const dpmap::DPMap<dpmap::PenetrationCell>& map, dpmap::Nod
 
 const char* kStatsHeader =
     "step,timestamp_s,predict_s,weight_s,resample_s,write_s,prune_s,step_s,ess,resampled,"
-    "tree_nodes,map_entries,rss_mb,level,likelihood_power\n";
+    "tree_nodes,map_entries,rss_mb,level,likelihood_power,common_ancestor_age\n";
 
 std::string statsRow(std::size_t step, double t_s, const dpmap::StepStats& st, const char* level) {
   const double step_s = st.predict_s + st.weight_s + st.resample_s + st.write_s + st.prune_s;
   char line[360];
   std::snprintf(line, sizeof line,
-                "%zu,%.9f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%zu,%zu,%.1f,%s,%.6g\n", step, t_s,
-                st.predict_s, st.weight_s, st.resample_s, st.write_s, st.prune_s, step_s, st.ess,
-                st.resampled ? 1 : 0, st.tree_nodes, st.map_entries, residentMegabytes(), level,
-                st.likelihood_power);
+                "%zu,%.9f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%zu,%zu,%.1f,%s,%.6g,%llu\n", step,
+                t_s, st.predict_s, st.weight_s, st.resample_s, st.write_s, st.prune_s, step_s,
+                st.ess, st.resampled ? 1 : 0, st.tree_nodes, st.map_entries, residentMegabytes(),
+                level, st.likelihood_power,
+                static_cast<unsigned long long>(st.common_ancestor_age));
   return line;
 }
 

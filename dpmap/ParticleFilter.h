@@ -91,6 +91,11 @@ struct StepStats {
   std::size_t tree_nodes = 0;
   std::size_t map_entries = 0;
   std::size_t write_batches = 0;  ///< batches the recorded deltas were applied in (0: none)
+  /// Generations since the particles' most recent common ancestor (the minimal tree's root):
+  /// how far back the filter still holds alternative histories, so the longest stretch over
+  /// which selection can still choose between them (a loop longer than that is closed, if at
+  /// all, by the one history left).
+  uint64_t common_ancestor_age = 0;
 };
 
 template <class Cell>
@@ -341,6 +346,7 @@ class ParticleFilter {
     st.write_s = seconds(t4, Clock::now());
     st.tree_nodes = map_.tree().size();
     st.map_entries = map_.entryCount();
+    st.common_ancestor_age = generation_ - map_.tree().node(map_.tree().root()).generation;
     return st;
   }
 

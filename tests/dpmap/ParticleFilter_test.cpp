@@ -888,6 +888,43 @@ TEST(ParticleFilter, AdaptivePowerMeetsTheTargetConditionalEss) {
   EXPECT_THROW(ParticleFilter<BinaryCell>(bad, {0, 0, 0}), InvalidArgument);
 }
 
+// A sensor that prefers the proposal furthest along x so strongly that it takes all the weight.
+class FurthestWins : public SensorModel<BinaryCell> {
+ public:
+  double logLikelihood(const Pose2& pose, const MapView<BinaryCell>&) const override {
+    return 1e6 * pose.x_m;
+  }
+  void insert(const Pose2&, MapUpdate<BinaryCell>&) const override {}
+};
+class NoPreference : public SensorModel<BinaryCell> {
+ public:
+  double logLikelihood(const Pose2&, const MapView<BinaryCell>&) const override { return 0; }
+  void insert(const Pose2&, MapUpdate<BinaryCell>&) const override {}
+};
+
+TEST(ParticleFilter, CommonAncestorAgeCountsTheGenerationsSinceTheLineagesMet) {
+  FilterOptions opt;
+  opt.particles = 8;
+  NoisyOdometry motion(0.2);
+  {  // Never resampled: every lineage goes back to the start.
+    opt.resample_ess_fraction = 0;
+    ParticleFilter<BinaryCell> pf(opt, {0, 0, 0});
+    Rng rng(3);
+    for (uint64_t t = 1; t <= 12; ++t)
+      EXPECT_EQ(pf.processStep({0.1, 0, 0}, motion, NoPreference(), rng).common_ancestor_age, t);
+  }
+  {  // Resampled every step onto one proposal: the lineages met in this very generation.
+    opt.resample_ess_fraction = 1;
+    ParticleFilter<BinaryCell> pf(opt, {0, 0, 0});
+    Rng rng(3);
+    for (int t = 0; t < 12; ++t) {
+      const StepStats st = pf.processStep({0.1, 0, 0}, motion, FurthestWins(), rng);
+      EXPECT_TRUE(st.resampled);
+      EXPECT_EQ(st.common_ancestor_age, 0u);
+    }
+  }
+}
+
 TEST(ParticleFilter, PrescoreKeepMustNotExceedTheProposals) {
   FilterOptions opt;
   opt.particles = 3;
