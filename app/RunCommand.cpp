@@ -99,9 +99,8 @@ RunOutput runMode(const RunSettings& s, const Log& log, const dpmap::MotionModel
                   const SensorFactory<Cell>& make_sensor, MapBounds& bounds, Progress& progress,
                   const std::function<void(const std::string&)>& write_stats) {
   const double no_return_trace_m =
-      s.sensor_model == "penetration"  ? s.sensor_opts.penetration.no_return_trace_m
-      : s.sensor_model == "sonar-cone" ? s.sensor_opts.cone.no_return_free_m
-                                       : 0.0;
+      SensorSettings::of(s.sensor_model, 0.0, s.sensor_opts.penetration.no_return_trace_m,
+                         s.sensor_opts.cone.no_return_free_m);
   // The memory check keeps room for one more step (as much as the most a step took so far)
   // and for the map export, so that a run stopped at the limit can still write its map.
   double rss_mb = residentMegabytes(), step_growth_mb = 0;
@@ -232,7 +231,7 @@ std::pair<std::string, std::string> writeOutputs(
   summary.set("proposals_per_particle", s.filter.proposals_per_particle);
   summary.set("prescore_keep", s.filter.prescore_keep);
   summary.set("proposal_selection", selectionName(s.filter.selection));
-  summary.set("sensor_model", s.sensor_model);
+  summary.set("sensor_model", sensorModelName(s.sensor_model));
   summary.set("sensor", s.sensor);
   summary.set("resolution_m", s.sensor_opts.resolution_m);
   summary.set("seed", s.seed);
@@ -333,7 +332,7 @@ int runCommand(const Args& args) {
     const auto runPass = [&](const Log& pass_log, Progress& pass_progress,
                              const std::function<void(const std::string&)>& write_stats) {
       RunOutput out;
-      if (s.sensor_model == "thesis-binary") {
+      if (s.sensor_model == SensorModelKind::kThesisBinary) {
         out = runMode<dpmap::BinaryCell>(
             s, pass_log, *setup.motion,
             [&](const models::RangeScanData& scan,
@@ -347,7 +346,7 @@ int runCommand(const Args& args) {
             s, pass_log, *setup.motion,
             [&](const models::RangeScanData& scan,
                 bool high) -> std::unique_ptr<dpmap::SensorModel<dpmap::PenetrationCell>> {
-              if (s.sensor_model == "sonar-cone")
+              if (s.sensor_model == SensorModelKind::kSonarCone)
                 return std::make_unique<models::SonarConeModel>(
                     high ? s.high_sensor_opts.cone : s.sensor_opts.cone, scan);
               return std::make_unique<models::PenetrationModel>(

@@ -22,8 +22,9 @@ using Clock = std::chrono::steady_clock;
 /// the sonar cone model the sonar's own resolution, two sigmas, since its stops spread over
 /// that depth (a wall one cell thick holds a share of each reading's stop, not all of it).
 double exportStopLength(const RunSettings& s, const SensorSettings& sensor) {
-  return s.sensor_model == "sonar-cone" ? std::max(sensor.resolution_m, 2 * sensor.cone.sigma_m)
-                                        : sensor.resolution_m;
+  return s.sensor_model == SensorModelKind::kSonarCone
+             ? std::max(sensor.resolution_m, 2 * sensor.cone.sigma_m)
+             : sensor.resolution_m;
 }
 
 template <class Cell>

@@ -17,6 +17,25 @@ const char* selectionName(dpmap::FilterOptions::Selection s) {
   return s == dpmap::FilterOptions::Selection::kPool ? "pool" : "per_particle";
 }
 
+const char* sensorModelName(SensorModelKind k) {
+  switch (k) {
+    case SensorModelKind::kThesisBinary:
+      return "thesis-binary";
+    case SensorModelKind::kPenetration:
+      return "penetration";
+    case SensorModelKind::kSonarCone:
+      return "sonar-cone";
+  }
+  return "penetration";
+}
+
+SensorModelKind parseSensorModel(const std::string& name) {
+  for (const SensorModelKind k :
+       {SensorModelKind::kThesisBinary, SensorModelKind::kPenetration, SensorModelKind::kSonarCone})
+    if (name == sensorModelName(k)) return k;
+  throw dpmap::InvalidArgument("unknown sensor model '" + name + "'");
+}
+
 namespace {
 dpmap::FilterOptions::Selection parseSelection(const std::string& name) {
   return name == "per_particle" ? dpmap::FilterOptions::Selection::kPerParticle
@@ -28,24 +47,30 @@ std::string relativeTo(const std::string& config_path, const std::string& p) {
 }
 }  // namespace
 
-SensorSettings loadSensorSettings(Config& cfg, const std::string& sec, const std::string& model,
+SensorSettings loadSensorSettings(Config& cfg, const std::string& sec, SensorModelKind model,
                                   const SensorSettings& d) {
   // Every model's keys are read (and checked) whichever model is selected, so that switching
   // [sensor] model with --set keeps a config valid; keys shared by models mean the same.
   SensorSettings o = d;
   o.resolution_m = cfg.getDouble(sec, "resolution_m", d.resolution_m, 1e-4, 100);
-  const double default_sigma = model == "thesis-binary" ? d.thesis.sigma_m
-                               : model == "sonar-cone"  ? d.cone.sigma_m
-                                                        : d.penetration.sigma_m;
-  const double sigma = cfg.getDouble(sec, "sigma_m", default_sigma, 1e-6, 100);
-  const int default_rays = model == "sonar-cone" ? d.cone.cone_rays : d.penetration.cone_rays;
-  const int rays = static_cast<int>(cfg.getInt(sec, "cone_rays", default_rays, 1, 64));
-  const double default_unknown =
-      model == "sonar-cone" ? d.cone.unknown_stop_per_m : d.penetration.unknown_stop_per_m;
-  const double unknown = cfg.getDouble(sec, "unknown_stop_per_m", default_unknown, 1e-6, 1e6);
-  const double default_outlier =
-      model == "sonar-cone" ? d.cone.outlier_probability : d.penetration.outlier_probability;
-  const double outlier = cfg.getDouble(sec, "outlier_probability", default_outlier, 0, 0.999);
+  // A key shared by models defaults to the selected model's value (thesis-binary has no cone
+  // rays, unknown opacity or outliers: it takes penetration's, unused).
+  const double sigma = cfg.getDouble(
+      sec, "sigma_m", d.of(model, d.thesis.sigma_m, d.penetration.sigma_m, d.cone.sigma_m), 1e-6,
+      100);
+  const int rays = static_cast<int>(cfg.getInt(
+      sec, "cone_rays",
+      d.of(model, d.penetration.cone_rays, d.penetration.cone_rays, d.cone.cone_rays), 1, 64));
+  const double unknown =
+      cfg.getDouble(sec, "unknown_stop_per_m",
+                    d.of(model, d.penetration.unknown_stop_per_m, d.penetration.unknown_stop_per_m,
+                         d.cone.unknown_stop_per_m),
+                    1e-6, 1e6);
+  const double outlier =
+      cfg.getDouble(sec, "outlier_probability",
+                    d.of(model, d.penetration.outlier_probability,
+                         d.penetration.outlier_probability, d.cone.outlier_probability),
+                    0, 0.999);
 
   o.thesis.resolution_m = o.resolution_m;
   o.thesis.window_cells =
@@ -128,31 +153,37 @@ RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
   RunSettings s;
   loadInputSettings(cfg, config_path, s);
 
-  s.filter.particles =
-      static_cast<std::size_t>(cfg.getInt("filter", "particles", 100, 1, 10000000));
+  // Every default is dpmap::FilterOptions's own.
+  const dpmap::FilterOptions fd;
+  const auto count = [&](const char* key, std::size_t def, long lo, long hi) {
+    return static_cast<std::size_t>(cfg.getInt("filter", key, static_cast<long>(def), lo, hi));
+  };
+  s.filter.particles = count("particles", fd.particles, 1, 10000000);
   s.filter.proposals_per_particle =
-      static_cast<std::size_t>(cfg.getInt("filter", "proposals_per_particle", 1, 1, 1000));
+      count("proposals_per_particle", fd.proposals_per_particle, 1, 1000);
   s.filter.resampling = dpmap::parseResamplingScheme(
-      cfg.getChoice("filter", "resampling", "systematic",
+      cfg.getChoice("filter", "resampling", dpmap::toString(fd.resampling),
                     {"multinomial", "systematic", "stratified", "residual"}));
-  s.filter.resample_ess_fraction = cfg.getDouble("filter", "resample_ess_fraction", 0.5, 0, 1);
-  s.filter.threads = static_cast<std::size_t>(cfg.getInt("filter", "threads", 0, 0, 1024));
+  s.filter.resample_ess_fraction =
+      cfg.getDouble("filter", "resample_ess_fraction", fd.resample_ess_fraction, 0, 1);
+  s.filter.threads = count("threads", fd.threads, 0, 1024);
   // likelihood_power = auto: tempered at every step from the effective sample size.
+  const double auto_fraction =
+      cfg.getDouble("filter", "adaptive_power_ess_fraction", fd.kAutoPowerEssFraction, 0.01, 0.99);
   if (cfg.getString("filter", "likelihood_power", "1") == "auto") {
     s.filter.likelihood_power = 1;
-    s.filter.adaptive_power_ess_fraction =
-        cfg.getDouble("filter", "adaptive_power_ess_fraction", 0.5, 0.01, 0.99);
+    s.filter.adaptive_power_ess_fraction = auto_fraction;
   } else {
-    s.filter.likelihood_power = cfg.getDouble("filter", "likelihood_power", 1, 0.001, 1);
-    cfg.getDouble("filter", "adaptive_power_ess_fraction", 0.5, 0.01, 0.99);  // checked only
+    s.filter.likelihood_power = cfg.getDouble("filter", "likelihood_power", fd.likelihood_power,
+                                              fd.min_likelihood_power, 1);
   }
-  s.filter.write_batch_deltas =
-      static_cast<std::size_t>(cfg.getInt("filter", "write_batch_deltas", 1L << 18, 0, 1L << 40));
-  s.filter.prescore_keep = static_cast<std::size_t>(cfg.getInt(
-      "filter", "prescore_keep", 0, 0, static_cast<long>(s.filter.proposals_per_particle)));
-  s.filter.prescore_per_particle = cfg.getBool("filter", "prescore_per_particle", false);
-  s.filter.selection = parseSelection(
-      cfg.getChoice("filter", "proposal_selection", "pool", {"pool", "per_particle"}));
+  s.filter.write_batch_deltas = count("write_batch_deltas", fd.write_batch_deltas, 0, 1L << 40);
+  s.filter.prescore_keep = count("prescore_keep", fd.prescore_keep, 0,
+                                 static_cast<long>(s.filter.proposals_per_particle));
+  s.filter.prescore_per_particle =
+      cfg.getBool("filter", "prescore_per_particle", fd.prescore_per_particle);
+  s.filter.selection = parseSelection(cfg.getChoice(
+      "filter", "proposal_selection", selectionName(fd.selection), {"pool", "per_particle"}));
   s.seed = static_cast<uint64_t>(cfg.getInt("filter", "seed", 1, 0, (1L << 62)));
   loadInitialPose(cfg, "filter", s);
 
@@ -161,12 +192,10 @@ RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
   s.updates.min_rotation_rad = cfg.getDouble("filter", "update_min_rotation_rad", 0, 0, 6.3);
   s.calibration_passes =
       static_cast<std::size_t>(cfg.getInt("filter", "calibration_passes", 1, 1, 10));
-  s.sensor_model = cfg.getChoice("sensor", "model", "penetration",
-                                 {"thesis-binary", "penetration", "sonar-cone"});
+  s.sensor_model = parseSensorModel(cfg.getChoice("sensor", "model", "penetration",
+                                                  {"thesis-binary", "penetration", "sonar-cone"}));
   SensorSettings defaults;
-  defaults.resolution_m = s.sensor_model == "thesis-binary" ? 0.01
-                          : s.sensor_model == "sonar-cone"  ? 0.05
-                                                            : 1.0 / 35;
+  defaults.resolution_m = defaults.defaultResolution(s.sensor_model);
   s.sensor_opts = loadSensorSettings(cfg, "sensor", s.sensor_model, defaults);
 
   // The high level of hierarchical mode (read in either mode, so that switching the mode with
@@ -215,10 +244,10 @@ RunSetup validateRunConfig(Config& cfg, const std::string& config_path) {
     s.filter.validate();
     // The sensor models check their options on construction.
     const models::RangeScanData empty;
-    if (s.sensor_model == "thesis-binary") {
+    if (s.sensor_model == SensorModelKind::kThesisBinary) {
       models::ThesisBinarySonarModel(s.sensor_opts.thesis, empty);
       models::ThesisBinarySonarModel(s.high_sensor_opts.thesis, empty);
-    } else if (s.sensor_model == "sonar-cone") {
+    } else if (s.sensor_model == SensorModelKind::kSonarCone) {
       models::SonarConeModel(s.sensor_opts.cone, empty);
       models::SonarConeModel(s.high_sensor_opts.cone, empty);
     } else {
@@ -270,8 +299,8 @@ void resolveSensor(RunSettings& s, const Log& log) {
   if (s.sensor == "auto") s.sensor = laser >= sonar && laser > 0 ? "laser" : "sonar";
   const std::size_t n = s.sensor == "laser" ? laser : sonar;
   if (n == 0) throw UserError(log.path + ": the log has no " + s.sensor + " data ([input] sensor)");
-  if (s.sensor_model != "penetration" && s.sensor != "sonar")
-    throw UserError(log.path + ": [sensor] model = " + s.sensor_model +
+  if (s.sensor_model != SensorModelKind::kPenetration && s.sensor != "sonar")
+    throw UserError(log.path + ": [sensor] model = " + sensorModelName(s.sensor_model) +
                     " needs sonar data, the log has " + s.sensor);
   if (s.scan_matching && s.sensor != "laser")
     throw UserError(log.path + ": [input] scan_matching = icp needs laser data, the run uses " +

@@ -24,12 +24,34 @@
 
 namespace dpslam {
 
-/// One map's sensor-model parameters ([sensor], or [high_sensor] for the high level).
+/// [sensor] model: which sensor model weighs and writes the maps.
+enum class SensorModelKind {
+  kThesisBinary,  ///< thesis-binary: the thesis's eq. 16 on a binary map (sonar)
+  kPenetration,   ///< penetration: DP-SLAM 2.0's penetration cells (laser, sonar)
+  kSonarCone,     ///< sonar-cone: the nearest surface in a sonar's cone answers
+};
+/// The config's name of a sensor model, and back (throws dpmap::InvalidArgument if unknown).
+const char* sensorModelName(SensorModelKind k);
+SensorModelKind parseSensorModel(const std::string& name);
+
+/// One map's sensor-model parameters ([sensor], or [high_sensor] for the high level). Each
+/// model's defaults, its resolution's too, are its options struct's.
 struct SensorSettings {
-  double resolution_m = 0.05;
+  double resolution_m = models::PenetrationOptions{}.resolution_m;
   models::ThesisBinaryOptions thesis;
   models::PenetrationOptions penetration;
   models::SonarConeOptions cone;
+  /// The value of a setting for `model`, picked from the three models' values.
+  template <class T>
+  static T of(SensorModelKind model, T thesis_value, T penetration_value, T cone_value) {
+    return model == SensorModelKind::kThesisBinary ? thesis_value
+           : model == SensorModelKind::kSonarCone  ? cone_value
+                                                   : penetration_value;
+  }
+  /// The selected model's default cell size.
+  double defaultResolution(SensorModelKind model) const {
+    return of(model, thesis.resolution_m, penetration.resolution_m, cone.resolution_m);
+  }
 };
 
 struct RunSettings {
@@ -54,7 +76,7 @@ struct RunSettings {
   /// corrected by the systematic errors fitted to the previous run's path (1 = no fit)
   std::size_t calibration_passes = 1;
   // [sensor]
-  std::string sensor_model = "penetration";  ///< thesis-binary | penetration | sonar-cone
+  SensorModelKind sensor_model = SensorModelKind::kPenetration;
   SensorSettings sensor_opts;
   // [hierarchy] and [high_sensor]: the high level of hierarchical mode
   std::size_t segment_steps = 40;
@@ -74,7 +96,7 @@ struct RunSettings {
 };
 
 /// Reads one sensor section for `model`, every key defaulting to `defaults`.
-SensorSettings loadSensorSettings(Config& cfg, const std::string& section, const std::string& model,
+SensorSettings loadSensorSettings(Config& cfg, const std::string& section, SensorModelKind model,
                                   const SensorSettings& defaults);
 
 /// Reads only [input] into `s` (relative log paths are relative to the config's folder).

@@ -24,8 +24,8 @@ struct FilterOptions {
   std::size_t particles = 100;             ///< P, the number of particles (maps) kept
   std::size_t proposals_per_particle = 1;  ///< K samples drawn from each particle per step
   double resample_ess_fraction = 0.5;      ///< resample when ESS < fraction * P (1 = always)
-  ResamplingScheme resampling = ResamplingScheme::kMultinomial;
-  std::size_t threads = 1;  ///< weighting threads (0 = one per core)
+  ResamplingScheme resampling = ResamplingScheme::kSystematic;
+  std::size_t threads = 0;  ///< the filter's threads (0 = one per core); the result is the same
   /// With K > 1: only the best prescore_keep * P of the P * K proposals, ranked by their
   /// particle's weight times the sensor's quick score, get the full score; the others weigh
   /// zero (DP-SLAM 0.1.1's pre-scoring; 0 = every proposal gets the full score).
@@ -51,6 +51,8 @@ struct FilterOptions {
   /// step and l_i = p(z | x_i, m_i)^power, is at least this fraction of P. A step that would
   /// leave fewer hypotheses is tempered, a step that cannot tell them apart is not. 0 = off.
   double adaptive_power_ess_fraction = 0;
+  /// The fraction `likelihood_power = auto` stands for, unless the config gives one.
+  static constexpr double kAutoPowerEssFraction = 0.5;
   double min_likelihood_power = 0.001;  ///< the adaptive power's lower bound
   /// Sensor models that insert deltas (SensorModel::insertsDeltas) have each step's deltas
   /// recorded and applied in batches of particles holding about this many deltas (0 = all
@@ -68,6 +70,8 @@ struct FilterOptions {
       throw InvalidArgument("filter: prescore_keep must be at most proposals_per_particle");
     if (!(likelihood_power > 0 && likelihood_power <= 1))
       throw InvalidArgument("filter: likelihood_power must be in (0, 1]");
+    if (!(min_likelihood_power > 0 && likelihood_power >= min_likelihood_power))
+      throw InvalidArgument("filter: likelihood_power must be at least min_likelihood_power");
     if (!(adaptive_power_ess_fraction >= 0 && adaptive_power_ess_fraction < 1))
       throw InvalidArgument("filter: adaptive_power_ess_fraction must be in [0, 1)");
     if (!(min_likelihood_power > 0 && min_likelihood_power <= likelihood_power))
