@@ -178,14 +178,58 @@ class ParticleFilter {
                        Rng& rng, Prescore&& prescore = {}) {
     StepStats st;
     rng();  // new per-particle streams for this generation
+    const auto t0 = Clock::now();
+    // 1. Predict: x_t ~ p(x_t | x_{t-1}, u_t), K samples per particle.
+    predict(sample, rng);
+    ++generation_;  // every proposal drawn: from here on the step changes the filter
+    const auto t1 = Clock::now();
+    // 2. Weigh against each particle's own map: w_t ∝ w_{t-1} p(z_t | x_t, m_{t-1})^power.
+    weigh(score, prescore, st);
+    const auto t2 = Clock::now();
+    // 3-4. Normalise; draw the ancestors (resample when the effective sample size is low).
+    drawAncestors(rng, st);
+    const auto t3 = Clock::now();
+    // 5. Branch: a node for each new particle under its ancestor's; the tree kept minimal.
+    branch(st.resampled);
+    const auto t4 = Clock::now();
+    // 6. Write z_t into each new node's map.
+    write(insert, insert_deltas, st);
+    particles_.swap(next_);
+    st.predict_s = seconds(t0, t1);
+    st.weight_s = seconds(t1, t2);
+    st.resample_s = seconds(t2, t3);
+    st.prune_s = seconds(t3, t4);
+    st.write_s = seconds(t4, Clock::now());
+    st.tree_nodes = map_.tree().size();
+    st.map_entries = map_.entryCount();
+    st.common_ancestor_age = generation_ - map_.tree().node(map_.tree().root()).generation;
+    return st;
+  }
+
+  const std::vector<Particle>& particles() const { return particles_; }
+  const DPMap<Cell>& map() const { return map_; }
+  /// Index of the particle that descends from the highest-weighted proposal of the last step.
+  std::size_t bestParticle() const { return best_; }
+  uint64_t generationCount() const { return generation_; }
+  /// A particle's whole trajectory through its ancestry, oldest first (DP-SLAM's smoothed path).
+  std::vector<PathPoint> path(std::size_t particle) const {
+    return map_.tree().pathOf(particles_.at(particle).node);
+  }
+  const FilterOptions& options() const { return opt_; }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  static double seconds(Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double>(b - a).count();
+  }
+
+  /// Predict (thesis §4.3 step 1, eq. 12-14): proposals_[i K + k] is particle i's k-th draw
+  /// from the motion model, each from its own stream of `rng`.
+  template <class Sample>
+  void predict(Sample& sample, const Rng& rng) {
     const std::size_t P = particles_.size(), K = opt_.proposals_per_particle, N = P * K;
     proposals_.resize(N);
     tags_.assign(N, 0);
-    log_w_.resize(N);
-    ll_.assign(N, 0.0);
-
-    // 1. Predict: x_t ~ p(x_t | x_{t-1}, u_t), K samples per particle (thesis eq. 12-14).
-    auto t0 = Clock::now();
     pool_.parallelFor(N, [&](std::size_t b, std::size_t e) {
       for (std::size_t j = b; j < e; ++j) {
         Rng r = rng.fork(j);
@@ -193,15 +237,19 @@ class ParticleFilter {
         requireFinite(proposals_[j], "motion model");
       }
     });
-    auto t1 = Clock::now();
-    st.predict_s = seconds(t0, t1);
-    ++generation_;  // every proposal drawn: from here on the step changes the filter
+  }
 
-    // 2. Weight against each particle's own map: w_t ∝ w_{t-1} p(z_t | x_t, m_{t-1})
-    //    (thesis eq. 16-17 for the binary sonar model, DP-SLAM 2.0 eq. for penetration).
-    //    Proposals are scored in the Z-order of the poses they were drawn from (PoseOrder):
-    //    nearby particles read nearby cells, and the proposals of one particle, or of the
-    //    copies of one particle, come one after the other (in index order) on the same map.
+  /// Weigh against each particle's own map (thesis §4.3 step 2): w_t ∝ w_{t-1} p(z_t | x_t,
+  /// m_{t-1})^power, the power fixed or chosen from the data (adaptivePower); thesis eq. 16-17 for
+  /// the binary sonar model, DP-SLAM 2.0 eq. for penetration). Proposals are scored in the Z-order
+  /// of the poses they were drawn from (PoseOrder): nearby particles read nearby cells, and the
+  /// proposals of one particle, or of the copies of one particle, come one after the other (in
+  /// index order) on the same map.
+  template <class Score, class Prescore>
+  void weigh(Score& score, Prescore& prescore, StepStats& st) {
+    const std::size_t P = particles_.size(), K = opt_.proposals_per_particle, N = P * K;
+    log_w_.resize(N);
+    ll_.assign(N, 0.0);
     map_.prepareReads();
     from_.resize(P);
     for (std::size_t i = 0; i < P; ++i) from_[i] = particles_[i].pose;
@@ -231,12 +279,14 @@ class ParticleFilter {
     for (std::size_t j = 0; j < N; ++j)
       log_w_[j] = selected_[j] ? particles_[j / K].log_weight + power_ * ll_[j]
                                : -std::numeric_limits<double>::infinity();
-    auto t2 = Clock::now();
-    st.weight_s = seconds(t1, t2);
+  }
 
-    // 3. Normalise in log space; 4. resample when the effective sample size is low (§4.3).
-    //    The candidates are the P * K proposals, or with per-particle selection one per
-    //    particle (then the K proposals' mean likelihood is the particle's).
+  /// Normalise in log space, and draw the P ancestors: resample when the effective sample size
+  /// is low (thesis §4.3 step 3), else each particle is its own.
+  /// The candidates are the P * K proposals, or with per-particle selection one per
+  /// particle (then the K proposals' mean likelihood is the particle's).
+  void drawAncestors(Rng& rng, StepStats& st) {
+    const std::size_t P = particles_.size(), K = opt_.proposals_per_particle;
     const bool per_particle = K > 1 && opt_.selection == FilterOptions::Selection::kPerParticle;
     if (per_particle) selectPerParticle(rng);
     const std::vector<double>& cand_log_w = per_particle ? cand_log_w_ : log_w_;
@@ -254,16 +304,17 @@ class ParticleFilter {
     ancestors_.resize(P);
     for (std::size_t i = 0; i < P; ++i)
       ancestors_[i] = per_particle ? candidates_[picks_[i]] : picks_[i];
-    auto t3 = Clock::now();
-    st.resample_s = seconds(t2, t3);
+  }
 
-    // 5. Each new particle is a child of its ancestor's node. Particles drawn from the same
-    //    proposal have the same map (their ancestor's map and z_t seen from the same pose):
-    //    they share one node, which takes the write, with an empty leaf each under it
-    //    (AncestryTree::addCopy). Keep the ancestry tree minimal (thesis §4.1, figure 19)
-    //    before it writes: the ancestors nobody drew go first, with their entries, so the new
-    //    ones can reuse the room; a node that is its ancestor's only child is merged with it
-    //    and will write into the ancestor's entries in place.
+  /// Each new particle is a child of its ancestor's node. Particles drawn from the same
+  /// proposal have the same map (their ancestor's map and z_t seen from the same pose):
+  /// they share one node, which takes the write, with an empty leaf each under it
+  /// (AncestryTree::addCopy). Keep the ancestry tree minimal (thesis §4.1, figure 19)
+  /// before it writes: the ancestors nobody drew go first, with their entries, so the new
+  /// ones can reuse the room; a node that is its ancestor's only child is merged with it
+  /// and will write into the ancestor's entries in place.
+  void branch(bool resampled) {
+    const std::size_t P = particles_.size(), K = opt_.proposals_per_particle, N = P * K;
     old_leaves_.resize(P);
     for (std::size_t i = 0; i < P; ++i) old_leaves_[i] = particles_[i].node;
     next_.resize(P);
@@ -283,7 +334,7 @@ class ParticleFilter {
     for (std::size_t i = 0; i < P; ++i) {
       const std::size_t j = ancestors_[i];
       Group& g = groups_[group_of_[j]];
-      const double lw = st.resampled ? uniform : std::log(w_[picks_[i]]);
+      const double lw = resampled ? uniform : std::log(w_[picks_[i]]);
       if (g.count == 1 || g.shared == kNoNode)
         g.shared =
             map_.tree().addChild(particles_[j / K].node, proposals_[j], lw, generation_, tags_[j]);
@@ -300,11 +351,13 @@ class ParticleFilter {
       const NodeId first = leaves_[groups_[g].first];
       writers_[g] = groups_[g].count == 1 ? first : map_.tree().node(first).parent;
     }
-    auto t4 = Clock::now();
-    st.prune_s = seconds(t3, t4);
+  }
 
-    // 6. Update the map: each group's node takes z_t. Sensor models that insert deltas are
-    //    recorded in parallel and applied tile by tile, in batches of groups.
+  /// Update the map: each group's node takes z_t. Sensor models that insert deltas are
+  /// recorded in parallel and applied tile by tile, in batches of groups.
+  template <class Insert>
+  void write(Insert& insert, bool insert_deltas, StepStats& st) {
+    const std::size_t K = opt_.proposals_per_particle;
     const std::size_t G = groups_.size();
     if (insert_deltas) {
       // Batches of about write_batch_deltas deltas, sized from the deltas per group seen so far
@@ -346,29 +399,6 @@ class ParticleFilter {
       }
     }
     map_.indexWrites();
-    particles_.swap(next_);
-    st.write_s = seconds(t4, Clock::now());
-    st.tree_nodes = map_.tree().size();
-    st.map_entries = map_.entryCount();
-    st.common_ancestor_age = generation_ - map_.tree().node(map_.tree().root()).generation;
-    return st;
-  }
-
-  const std::vector<Particle>& particles() const { return particles_; }
-  const DPMap<Cell>& map() const { return map_; }
-  /// Index of the particle that descends from the highest-weighted proposal of the last step.
-  std::size_t bestParticle() const { return best_; }
-  uint64_t generationCount() const { return generation_; }
-  /// A particle's whole trajectory through its ancestry, oldest first (DP-SLAM's smoothed path).
-  std::vector<PathPoint> path(std::size_t particle) const {
-    return map_.tree().pathOf(particles_.at(particle).node);
-  }
-  const FilterOptions& options() const { return opt_; }
-
- private:
-  using Clock = std::chrono::steady_clock;
-  static double seconds(Clock::time_point a, Clock::time_point b) {
-    return std::chrono::duration<double>(b - a).count();
   }
 
   /// The map view for the proposal at scoring position o of the chunk [b, e): through the
