@@ -18,6 +18,7 @@
 #include "app/MapCompose.h"
 #include "app/Plot.h"
 #include "app/Report.h"
+#include "app/Signals.h"
 #include "app/TrajectoryIO.h"
 
 #include <opencv2/imgcodecs.hpp>
@@ -51,7 +52,9 @@ are scored with the same metrics against the same ground truth. Writes in DIR:
                            stats.csv, config.in.ini = the child's config, config.ini = its
                            effective config)
 DIR is written under a temporary name and renamed when complete: a failed comparison leaves
-no half-written folder (an existing DIR is replaced only on success).
+no half-written folder (an existing DIR is replaced only on success). SIGINT, SIGTERM or SIGHUP,
+sent to compare alone or to its process group, is forwarded once to the running method, which
+stops; compare waits for it, runs nothing more, writes nothing and exits with 128 + signal.
 
 CONFIG.ini is a 'dpslam run' config plus these sections (see config/compare-track.ini and
 config/compare-malaga.ini, which document every key):
@@ -137,15 +140,31 @@ int compareCommand(const Args& args) {
                                                         ".partial-" + std::to_string(::getpid())))
                                .string();
   ensureDirectory(final_path.parent_path().string());
+  // A stop signal, whether sent to compare alone or to its process group, is forwarded once to
+  // the running child (in a process group of its own, ChildSignals::kForward), which stops as
+  // its command does; compare waits for it, starts nothing more and leaves no output. A second
+  // signal ends compare and its child at once (the hidden partial folder may then remain).
+  const StopSignals signals;
   removeTree(work);
   ensureDirectory(work);
+  // Once a stop signal was received: the child has been waited for; nothing is kept.
+  const auto interrupted = [&](const std::string& during) {
+    removeTree(work);
+    const int sig = StopSignals::received();
+    std::fprintf(stderr,
+                 "dpslam compare: interrupted by %s %s (no child process is left running); "
+                 "nothing was written to %s\n",
+                 StopSignals::name(sig), during.c_str(), final_dir.c_str());
+    return StopSignals::exitCode(sig);
+  };
   try {
     const std::string self = selfExecutable();
     // What each program holds before doing anything (shared libraries mapped): the floor of
     // its method's peak below. MRPT's RBPF runs in the helper dpslam-rbpf (mrpt-slam).
-    const ChildResult idle = runChild({self, "--help"}, "/dev/null", "");
-    const ChildResult idle_rbpf =
-        runChild({helperProgramPath("dpslam-rbpf"), "--help"}, "/dev/null", "");
+    const ChildResult idle = runChild({self, "--help"}, "/dev/null", "", ChildSignals::kForward);
+    const ChildResult idle_rbpf = runChild({helperProgramPath("dpslam-rbpf"), "--help"},
+                                           "/dev/null", "", ChildSignals::kForward);
+    if (StopSignals::received()) return interrupted("before any method ran");
     std::vector<MethodResult> results(2);
     results[0].key = "dpslam";
     results[0].name = "DP-SLAM";
@@ -161,8 +180,10 @@ int compareCommand(const Args& args) {
       const std::string cfg_path = (fs::path(dir) / "config.in.ini").string();
       writeFileAtomic(cfg_path, m.config_in);
       std::fprintf(stderr, "dpslam compare: running %s in a child process ...\n", m.name.c_str());
-      m.child =
-          runChild({self, m.key == "dpslam" ? "run" : "rbpf", cfg_path, "--out", dir}, "", "");
+      if (StopSignals::received()) return interrupted("before " + m.name + " ran");
+      m.child = runChild({self, m.key == "dpslam" ? "run" : "rbpf", cfg_path, "--out", dir}, "", "",
+                         ChildSignals::kForward);
+      if (StopSignals::received()) return interrupted("while " + m.name + " ran");
       if (!m.child.ok())
         throw UserError(m.name + " failed (" + m.child.describe() +
                         "; its message is above); nothing was written to " + final_dir);
@@ -449,7 +470,8 @@ int compareCommand(const Args& args) {
     writeFileAtomic((fs::path(work) / "report.md").string(), rep.markdown());
     writeFileAtomic((fs::path(work) / "report.html").string(), rep.html());
 
-    // Complete: put it in place (replacing an older comparison only now).
+    // Complete: put it in place (replacing an older comparison only now), unless told to stop.
+    if (StopSignals::received()) return interrupted("while the report was written");
     const std::string old = work + ".old";
     std::error_code ec;
     if (fs::exists(final_path, ec)) {

@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -32,10 +33,12 @@ struct BoundedResult {
 };
 
 /// Runs `dpslam ARGS` in `dir`, stderr to dir/stderr.txt, under `address_space_bytes`; killed
-/// after `timeout_s`, polled every `poll`.
-inline BoundedResult runBounded(const std::vector<std::string>& args,
-                                const std::filesystem::path& dir, double timeout_s,
-                                rlim_t address_space_bytes, std::chrono::milliseconds poll) {
+/// after `timeout_s`, polled every `poll`. `while_running`, if given, is called at every poll
+/// while the process runs, with its pid and the seconds since it started (e.g. to signal it).
+inline BoundedResult runBounded(
+    const std::vector<std::string>& args, const std::filesystem::path& dir, double timeout_s,
+    rlim_t address_space_bytes, std::chrono::milliseconds poll,
+    const std::function<void(pid_t pid, double elapsed_s)>& while_running = {}) {
   std::vector<std::string> argv = {DPSLAM_BINARY};
   argv.insert(argv.end(), args.begin(), args.end());
   const std::filesystem::path err = dir / "stderr.txt";
@@ -75,6 +78,7 @@ inline BoundedResult runBounded(const std::vector<std::string>& args,
       r.timed_out = true;
       break;
     }
+    if (while_running) while_running(pid, elapsed());
     std::this_thread::sleep_for(poll);
   }
   r.seconds = elapsed();

@@ -2,10 +2,12 @@
 // (cut short), every number of the report checked against an independent evaluation, and bad
 // input giving one-line errors and no half-written output folder.
 
+#include "app/ChildProcess.h"
 #include "app/EvalIO.h"
 #include "app/EvalMetrics.h"
 #include "app/Json.h"
 #include "app/TrajectoryIO.h"
+#include "tests/app/BoundedRun.h"
 #include "tests/app/TestFiles.h"
 
 #include <mrpt/io/CFileGZInputStream.h>
@@ -15,9 +17,12 @@
 
 #include <gtest/gtest.h>
 
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -285,6 +290,91 @@ TEST(Compare, BadInputIsAOneLineErrorAndLeavesNoOutput) {
   const Result h = dpslam("compare --help", d);
   EXPECT_EQ(h.code, 0);
   EXPECT_NE(h.out.find("[groundtruth]"), std::string::npos);
+}
+
+/// The processes whose parent is `parent` (from /proc/PID/stat), zombies included.
+std::vector<pid_t> childrenOf(pid_t parent) {
+  std::vector<pid_t> found;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator("/proc", ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    const std::string stat = slurp(e.path() / "stat");
+    // "PID (COMM) STATE PPID ...": COMM may hold spaces and parentheses; the last ')' ends it.
+    const auto close = stat.rfind(')');
+    if (close == std::string::npos) continue;
+    std::istringstream rest(stat.substr(close + 1));
+    std::string state;
+    long ppid = 0;
+    if (rest >> state >> ppid && ppid == parent) found.push_back(std::stoi(name));
+  }
+  return found;
+}
+
+/// The processes (other than this one) whose command line mentions `needle` (a zombie, exited
+/// but not yet reaped, has none: it runs nothing).
+std::vector<pid_t> processesMentioning(const std::string& needle) {
+  std::vector<pid_t> found;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator("/proc", ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    const pid_t pid = static_cast<pid_t>(std::stol(name));
+    if (pid == ::getpid()) continue;
+    std::string cmd = slurp(e.path() / "cmdline");
+    std::replace(cmd.begin(), cmd.end(), '\0', ' ');
+    if (cmd.find(needle) != std::string::npos) found.push_back(pid);
+  }
+  return found;
+}
+
+TEST(Compare, SigtermToCompareAloneStopsItsChildAndLeavesNoOutput) {
+  // The whole track with 30 particles: DP-SLAM runs about a minute in compare's child. SIGTERM
+  // goes to compare alone (not its process group), once the child has begun its steps: the
+  // child must not outlive compare, which exits 128 + SIGTERM with one line and no output.
+  const fs::path d = tempDir("sigterm");
+  const fs::path out = d / "cmp";
+  const std::vector<std::string> args = {"compare", kCompare,
+                                         "--set",   "filter.particles=30",
+                                         "--set",   "MappingApplication.sampleSize=4",
+                                         "--set",   "output.progress=off",
+                                         "--set",   "rbpf.progress=off",
+                                         "--out",   out.string()};
+  std::vector<pid_t> children;
+  double running_since = -1;
+  bool signalled = false;
+  const auto r = dpslam::test::runBounded(
+      args, d, 300, rlim_t{16} << 30, std::chrono::milliseconds(20), [&](pid_t pid, double t) {
+        if (signalled) return;
+        const fs::path work = d / (".cmp.partial-" + std::to_string(pid));
+        if (running_since < 0 &&
+            slurp(work / "dpslam" / "summary.json").find("\"running\"") != std::string::npos)
+          running_since = t;
+        if (running_since < 0 || t < running_since + 1.5) return;
+        children = childrenOf(pid);
+        ::kill(pid, SIGTERM);
+        signalled = true;
+      });
+  // Whatever compare started and left running: every process it started names the output
+  // folder's parent (compare's own children's pids were recorded too).
+  const std::vector<pid_t> left = processesMentioning(d.string());
+  for (pid_t c : left) ::kill(c, SIGKILL);
+  ASSERT_TRUE(signalled) << "compare ended before DP-SLAM's child ran: " << r.err;
+  ASSERT_FALSE(r.timed_out) << r.err;
+  EXPECT_EQ(children.size(), 1u) << "compare's children when it was signalled";
+  for (pid_t c : children)
+    EXPECT_EQ(std::count(left.begin(), left.end(), c), 0) << "child " << c << " outlived compare";
+  EXPECT_TRUE(left.empty()) << left.size() << " processes still running after compare ended";
+  ASSERT_TRUE(r.exited) << "killed by signal " << r.code << ": " << r.err;
+  EXPECT_EQ(r.code, 128 + SIGTERM) << r.err;
+  // Its own message is one line, the last (the child's own line about its stop comes before).
+  const std::string last = dpslam::lastLine((d / "stderr.txt").string(), 10000);
+  EXPECT_EQ(last.rfind("dpslam compare: interrupted by SIGTERM while DP-SLAM ran", 0), 0u) << r.err;
+  EXPECT_NE(last.find("nothing was written to " + out.string()), std::string::npos) << last;
+  EXPECT_FALSE(fs::exists(out));
+  for (const auto& e : fs::directory_iterator(d))
+    EXPECT_EQ(e.path().filename().string().find(".cmp.partial"), std::string::npos) << e.path();
+  fs::remove_all(d);
 }
 
 }  // namespace
