@@ -16,10 +16,14 @@
 #include <mrpt/system/datetime.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <new>
 #include <sstream>
+#include <stdexcept>
+#include <vector>
 
 namespace dpslam {
 namespace {
@@ -50,38 +54,103 @@ class InputFileStream : public mrpt::io::CStream {
   std::string error_;
 };
 
-/// MRPT exception texts span many lines (nested "Exception while parsing typed object 'X'",
-/// "Original exception:", call stack backtraces). Keep the classes being parsed and the
-/// innermost message, on one line.
-std::string oneLine(const std::string& what) {
-  std::istringstream in(what);
-  std::string line, chain, last;
-  bool in_backtrace = false;
-  while (std::getline(in, line)) {
-    const auto b = line.find_first_not_of(" \t");
-    if (b == std::string::npos) continue;
-    line = line.substr(b, line.find_last_not_of(" \t\r") - b + 1);
-    if (line.rfind("Call stack backtrace", 0) == 0) {
-      in_backtrace = true;
-      continue;
+/// What an exception of MRPT's deserialiser says about the bytes, in this program's words: MRPT's
+/// texts span many lines (nested "Exception while parsing typed object 'X'", "Original
+/// exception:", call stack backtraces) and speak of its internals ("bug in deserialization",
+/// "streaming header"). Only the classes being parsed (named by the file) are kept from them.
+struct MrptReadError {
+  enum class Kind {
+    kTruncated,     ///< a short read: the object goes on past the end of the data
+    kNotAnObject,   ///< no MRPT object header where one must start
+    kUnknownClass,  ///< a class MRPT does not know
+    kBadVersion,    ///< a format version the class does not have
+    kBadEnd,        ///< the object's data does not end where it should
+    kTooLarge,      ///< a length field asks for more memory than can be allocated
+    kCorrupt,       ///< anything else the object's own reader refused
+  };
+  Kind kind = Kind::kCorrupt;
+  std::string classes;     ///< "CSensoryFrame > CObservation2DRangeScan" (outermost first)
+  std::string class_name;  ///< the unknown class (kUnknownClass)
+  std::string version;     ///< the unknown version number (kBadVersion)
+
+  /// ", while reading A > B" (the classes being read), or "".
+  std::string reading() const { return classes.empty() ? "" : ", while reading " + classes; }
+
+  std::string describe() const {
+    switch (kind) {
+      case Kind::kTruncated:
+        return "the data ends in the middle of the object (truncated rawlog)" + reading();
+      case Kind::kNotAnObject:
+        if (classes.empty()) return "no MRPT object starts there (corrupt, or not an MRPT rawlog)";
+        return "no valid object header (corrupt data)" + reading();
+      case Kind::kUnknownClass:
+        return "unknown class '" + class_name +
+               "' (a corrupt class name, or a class of a newer MRPT)" + reading();
+      case Kind::kBadVersion:
+        return "unknown format version " + version + " (corrupt, or written by a newer MRPT)" +
+               reading();
+      case Kind::kBadEnd:
+        return "the object does not end where its format says (corrupt data)" + reading();
+      case Kind::kTooLarge:
+        return "an object claims more memory than its data could need (a corrupt length "
+               "field?)" +
+               reading();
+      case Kind::kCorrupt:
+        break;
     }
-    if (in_backtrace && line[0] == '[') continue;
-    in_backtrace = false;
-    if (line == "Original exception:" || line.rfind("Location:", 0) == 0 || line[0] == ']' ||
-        line[0] == '=')
-      continue;
-    const std::string typed = "Exception while parsing typed object '";
-    if (line.rfind(typed, 0) == 0) {
-      const std::string cls =
-          line.substr(typed.size(), line.find('\'', typed.size()) - typed.size());
-      if (cls.find('/') == std::string::npos) chain += (chain.empty() ? "" : " > ") + cls;
-      continue;
-    }
-    if (line.rfind("Message:", 0) == 0) line = line.substr(line.find_first_not_of(' ', 8));
-    last = line;
+    return "a value its class refuses (corrupt data)" + reading();
   }
-  if (last.empty()) return what;
-  return chain.empty() ? last : "in " + chain + ": " + last;
+};
+
+/// The text between `open` and the next `close` after `key` in `text` ("" if absent).
+std::string quotedAfter(const std::string& text, const std::string& key, char quote = '\'') {
+  const auto k = text.find(key);
+  if (k == std::string::npos) return "";
+  const auto b = text.find(quote, k + key.size());
+  if (b == std::string::npos) return "";
+  const auto e = text.find(quote, b + 1);
+  return e == std::string::npos ? "" : text.substr(b + 1, e - b - 1);
+}
+
+MrptReadError classifyMrptReadError(const std::exception& ex, bool eof) {
+  const std::string what = ex.what();
+  MrptReadError r;
+  // The classes being parsed, outermost first (MRPT names the stream after them: "from PATH").
+  const std::string typed = "Exception while parsing typed object '";
+  std::vector<std::string> chain;
+  for (auto at = what.find(typed); at != std::string::npos; at = what.find(typed, at + 1)) {
+    const auto b = at + typed.size();
+    const auto e = what.find('\'', b);
+    if (e == std::string::npos) break;
+    const std::string cls = what.substr(b, e - b);
+    if (!cls.empty() && cls.size() <= 120 && cls.find('/') == std::string::npos &&
+        (chain.empty() || chain.back() != cls))
+      chain.push_back(cls);
+  }
+  for (const auto& c : chain) r.classes += (r.classes.empty() ? "" : " > ") + c;
+  using K = MrptReadError::Kind;
+  const auto has = [&](const char* s) { return what.find(s) != std::string::npos; };
+  if (eof) {
+    r.kind = K::kTruncated;
+  } else if (dynamic_cast<const std::bad_alloc*>(&ex) ||
+             dynamic_cast<const std::length_error*>(&ex) || has("bad_alloc") ||
+             has("bad_array_new_length") || has("vector::") || has("basic_string::")) {
+    r.kind = K::kTooLarge;
+  } else if (has("which is not registered")) {
+    r.kind = K::kUnknownClass;
+    r.class_name = quotedAfter(what, "Stored object has class");
+  } else if (has("unknown serialization version")) {
+    r.kind = K::kBadVersion;
+    r.version = quotedAfter(what, "unknown serialization version number:");
+  } else if (has("end-flag missing")) {
+    r.kind = K::kBadEnd;
+  } else if (has("(EOF?)") || has("due to EOF")) {
+    r.kind = K::kTruncated;
+  } else if (has("streaming header") || has("Class name has more than") ||
+             has("Cannot read object class name") || has("Stored class does not match")) {
+    r.kind = K::kNotAnObject;
+  }
+  return r;
 }
 
 dpmap::Pose2 toPose2(const mrpt::poses::CPose2D& p) {
@@ -113,19 +182,22 @@ class RawlogParser {
       if (at_end) break;
       mrpt::serialization::CSerializable::Ptr obj;
       if (on_entry) on_entry(entry_);
+      const std::uint64_t at_byte = in.position();
       try {
         obj = archive.ReadObject();
       } catch (const std::exception& e) {
         if (!stream.error().empty()) fail(stream.error());
-        if (dynamic_cast<const mrpt::serialization::CExceptionEOF*>(&e) || in.atEnd())
-          fail("file ends in the middle of an object (truncated rawlog): " + oneLine(e.what()));
-        const std::string what = oneLine(e.what());
-        // MRPT trusts the lengths it reads: a corrupt one asks for gigabytes.
-        if (dynamic_cast<const std::bad_alloc*>(&e) || what.find("bad_alloc") != std::string::npos)
-          fail(
-              "cannot deserialise: an object claims more memory than its data could need (a "
-              "corrupt length field?)");
-        fail("cannot deserialise (corrupt or not an MRPT rawlog): " + what);
+        bool eof = dynamic_cast<const mrpt::serialization::CExceptionEOF*>(&e) != nullptr;
+        try {
+          eof = eof || in.atEnd();
+        } catch (const UserError& z) {
+          fail(z.what());
+        }
+        // MRPT's text is not shown: it names MRPT's internals, not what is wrong with the file.
+        const MrptReadError r = classifyMrptReadError(e, eof);
+        const std::string where = "the object at byte " + std::to_string(at_byte) +
+                                  (in.compressed() ? " of the decompressed data" : "");
+        fail("cannot deserialise " + where + ": " + r.describe());
       }
       ++stats_.entries;
       handle(obj);

@@ -380,6 +380,12 @@ void expectCompleteOrOneLineError(const Kind& kind, const Result& r, const std::
         !kind.beside.first.empty() &&
         r.err.find(fs::path(input).parent_path().string() + "/") != std::string::npos;
     EXPECT_TRUE(names_input || names_beside) << "the error does not name " << input;
+    // In its own words: none of MRPT's deserialiser's internal texts (a rawlog's errors).
+    for (const char* mrpt :
+         {"bug in the deserialization", "Exception while parsing", "Original exception",
+          "Call stack backtrace", "streaming header", "which is not registered", "MRPT exception",
+          "Cannot read object", "end-flag missing"})
+      EXPECT_EQ(r.err.find(mrpt), std::string::npos) << "MRPT's wording: " << r.err;
     if (kind.eval) {
       EXPECT_FALSE(fs::exists(out)) << "an eval that failed wrote " << out;
     } else if (fs::exists(out)) {

@@ -282,6 +282,81 @@ TEST_F(RawlogTest, BrokenFilesAreErrors) {
   expectError(writeBytes("corrupt.rawlog.gz", corrupt), "entry ");
 }
 
+TEST_F(RawlogTest, ReadErrorsNameTheFileEntryAndByteInOwnWordsNotMrpts) {
+  // MRPT's deserialiser explains its failures in terms of its internals (multi-line, with
+  // "bug in deserialization", "streaming header", stack traces): the reader says what is
+  // wrong with the file instead, naming the entry and the byte where its object starts.
+  const std::vector<mrpt::serialization::CSerializable::Ptr> objs = {
+      odometry(1, 0, 0, 0), scan(1.1, {1, 2}, {1, 1}), odometry(2, 1, 0, 0)};
+  const std::string good = readBytes(writeRawlog("good.rawlog", objs));
+  const std::size_t first = readBytes(writeRawlog("first.rawlog", {objs[0]})).size();
+  const std::size_t two = readBytes(writeRawlog("two.rawlog", {objs[0], objs[1]})).size();
+  ASSERT_GT(two, first);
+  const std::string at1 = "entry 1: cannot deserialise the object at byte " + std::to_string(first);
+  const std::string cls = "CObservation2DRangeScan";
+  const auto cls_at = good.find(cls);
+  ASSERT_NE(cls_at, std::string::npos);
+  const auto check = [&](const std::string& name, const std::string& bytes,
+                         const std::vector<std::string>& parts) {
+    SCOPED_TRACE(name);
+    const std::string p = writeBytes(name, bytes);
+    std::string m;
+    try {
+      readRawlog(p, LogReadOptions{});
+      ADD_FAILURE() << "no error";
+      return;
+    } catch (const UserError& e) {
+      m = e.what();
+    }
+    EXPECT_EQ(m.rfind(p + ": ", 0), 0u) << m;
+    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+    for (const auto& part : parts) EXPECT_NE(m.find(part), std::string::npos) << m;
+    for (const char* mrpt :
+         {"bug in", "deserialization method", "xception", "Original", "Call stack", "backtrace",
+          "streaming header", "registered", "EOF", "Cannot read", "Assert",
+          "Message:", "Location:", ".cpp", "CArchive", "====", "end-flag"})
+      EXPECT_EQ(m.find(mrpt), std::string::npos) << "MRPT's wording '" << mrpt << "': " << m;
+  };
+  // Cut inside the scan.
+  check("cut.rawlog", good.substr(0, (first + two) / 2), {at1, "truncated rawlog"});
+  // A class MRPT does not know.
+  std::string unknown = good;
+  unknown[cls_at + cls.size() - 1] = 'X';
+  check("unknown.rawlog", unknown, {at1, "unknown class 'mrpt::obs::CObservation2DRangeScaX'"});
+  // A format version the class does not have (the byte after the class name).
+  std::string version = good;
+  version[cls_at + cls.size()] = static_cast<char>(200);
+  check("version.rawlog", version,
+        {at1, "unknown format version 200", "while reading mrpt::obs::" + cls});
+  // The scan's end marker (its last byte) overwritten.
+  std::string end = good;
+  end[two - 1] = '\0';
+  check("end.rawlog", end,
+        {at1, "does not end where its format says", "while reading mrpt::obs::" + cls});
+  // Junk after the last object: no object header there.
+  check("junk.rawlog", good + std::string(64, '\x7f'),
+        {"entry 3: cannot deserialise the object at byte " + std::to_string(good.size()),
+         "no MRPT object starts there (corrupt, or not an MRPT rawlog)"});
+  // Inside a sensory frame: the classes being read are named.
+  const std::string framed = readBytes(
+      writeRawlog("framed.rawlog", {odometry(1, 0, 0, 0), frame({scan(1.1, {1, 2}, {1, 1})})}));
+  std::string nested = framed;
+  const auto nested_at = nested.find(cls);
+  ASSERT_NE(nested_at, std::string::npos);
+  nested[nested_at + cls.size() - 1] = 'X';
+  check("nested.rawlog", nested,
+        {"entry 1: cannot deserialise the object at byte " + std::to_string(first),
+         "unknown class 'mrpt::obs::CObservation2DRangeScaX'",
+         "while reading mrpt::obs::CSensoryFrame"});
+  // Gzipped: the byte is counted in the decompressed data.
+  {
+    mrpt::io::CFileGZOutputStream f(path("unknown.gz.tmp"));
+    f.Write(unknown.data(), unknown.size());
+  }
+  check("unknown.rawlog.gz", readBytes(path("unknown.gz.tmp")),
+        {at1 + " of the decompressed data", "unknown class"});
+}
+
 TEST_F(RawlogTest, MissingOdometryOrRangeDataAreErrors) {
   expectError(writeRawlog("noodo.rawlog", {scan(1, {1, 2}, {1, 1})}), "no odometry");
   expectError(writeRawlog("norange.rawlog", {odometry(1, 0, 0, 0), odometry(2, 1, 0, 0)}),
