@@ -15,6 +15,7 @@
 #include "app/RbpfMrpt.h"
 #include "app/RunOutputs.h"
 #include "app/RunSupport.h"
+#include "app/SimplemapWriter.h"
 #include "app/TrajectoryIO.h"
 
 #include <mrpt/io/CFileGZOutputStream.h>
@@ -50,6 +51,9 @@ Runs MRPT's stock RBPF-SLAM (mrpt::slam::CMetricMapBuilderRBPF) on a log, read e
   trajectory_filtered.tum  the particles' mean at each step, as it was then
   map.png, map_path.png    MRPT's map of the most likely particle (and with the path)
   map.gridmap.gz           that COccupancyGridMap2D, serialized by MRPT
+  map.simplemap            MRPT CSimpleMap: one keyframe per step, at its pose in
+                           trajectory.tum, with the step's observations as read from the log
+                           (as 'dpslam run' writes it)
   map.pgm, map.yaml        ROS map_server map
   stats.csv                per step: time, whether the filter ran, resident memory
   summary.json             totals, timings, peak memory, particles, resolution
@@ -260,6 +264,9 @@ int rbpfCommand(const Args& args) {
     auto arch = mrpt::serialization::archiveFrom(f);
     arch << *grid;
   });
+  // Every step as an MRPT keyframe at its trajectory.tum pose, as `dpslam run` writes it (a
+  // virtual sonar is not the log's, so it stays out).
+  writeSimplemap(out("map.simplemap"), log, smoothed, s.run.virtual_sonar.count == 0);
   writeFileAtomic(out("stats.csv"), stats.str());
 
   std::string sonar_mode = "n/a";

@@ -102,7 +102,7 @@ TEST(Rbpf, RunsMrptOnTheLogAndWritesTrajectoriesWithTheLogsTimestamps) {
   const fs::path o = d / "out";
   for (const char* f :
        {"trajectory.tum", "trajectory_filtered.tum", "map.png", "map_path.png", "map.gridmap.gz",
-        "map.pgm", "map.yaml", "stats.csv", "summary.json", "config.ini"})
+        "map.simplemap", "map.pgm", "map.yaml", "stats.csv", "summary.json", "config.ini"})
     EXPECT_TRUE(fs::exists(o / f)) << f;
   const auto traj = dpslam::readTum((o / "trajectory.tum").string());
   const auto filt = dpslam::readTum((o / "trajectory_filtered.tum").string());

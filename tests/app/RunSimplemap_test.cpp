@@ -48,6 +48,18 @@ Result run(const std::string& args, const fs::path& dir) {
   return r;
 }
 
+/// `dpslam rbpf ARGS` (MRPT's RBPF), stderr to dir/stderr.txt.
+Result rbpf(const std::string& args, const fs::path& dir) {
+  const fs::path err = dir / "stderr.txt";
+  const std::string cmd =
+      std::string(DPSLAM_BINARY) + " rbpf " + args + " --set rbpf.progress=off 2> " + err.string();
+  const int status = std::system(cmd.c_str());
+  Result r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.err = dpslam::test::slurp(err);
+  return r;
+}
+
 mrpt::maps::CSimpleMap loadSimplemap(const fs::path& p) {
   mrpt::maps::CSimpleMap sm;
   EXPECT_TRUE(sm.loadFromFile(p.string())) << p;
@@ -251,6 +263,47 @@ TEST(RunSimplemap, SonarRunKeyframesHoldTheLogsSonarRings) {
     const auto [pdf, sf] = sm.get(k);
     EXPECT_NEAR(pdf->getMeanVal().x(), traj[k].pose.x_m, 1e-6) << k;
     EXPECT_NEAR(pdf->getMeanVal().y(), traj[k].pose.y_m, 1e-6) << k;
+    expectSonarRing(*sf, log.steps[k].sonar, "step " + std::to_string(k));
+  }
+  fs::remove_all(out);
+}
+
+// `dpslam rbpf` writes map.simplemap as `dpslam run` does: a keyframe per step at its
+// trajectory.tum pose (MRPT's most likely particle's path), with the log's observations.
+
+TEST(RbpfSimplemap, MalagaRawlogKeyframesRebuildMrptsGridmap) {
+  if (!fs::exists(kMalaga)) GTEST_SKIP() << kMalaga << " absent (package mrpt-common)";
+  const fs::path out = dpslam::test::scratchDir("dpslam_rbpf_simplemap_", "malaga");
+  const Result r = rbpf(kSource +
+                            "/config/compare-malaga.ini --set input.max_steps=40"
+                            " --set MappingApplication.sampleSize=3 --out " +
+                            out.string(),
+                        out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  checkLaserRun(out, "rbpf malaga", 40);
+  fs::remove_all(out);
+}
+
+TEST(RbpfSimplemap, SonarKeyframesHoldTheLogsSonarRings) {
+  const fs::path out = dpslam::test::scratchDir("dpslam_rbpf_simplemap_", "sonar");
+  const Result r = rbpf(kSource +
+                            "/config/compare-track.ini --set input.max_steps=30"
+                            " --set MappingApplication.sampleSize=4 --out " +
+                            out.string(),
+                        out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const dpslam::Log log = trackLog(30);
+  ASSERT_EQ(log.steps.size(), 30u);
+  const auto traj = dpslam::readTum((out / "trajectory.tum").string());
+  ASSERT_EQ(traj.size(), 30u);
+  const mrpt::maps::CSimpleMap sm = loadSimplemap(out / "map.simplemap");
+  ASSERT_EQ(sm.size(), 30u);
+  for (std::size_t k = 0; k < sm.size(); ++k) {
+    const auto [pdf, sf] = sm.get(k);
+    EXPECT_NEAR(pdf->getMeanVal().x(), traj[k].pose.x_m, 1e-6) << k;
+    EXPECT_NEAR(pdf->getMeanVal().y(), traj[k].pose.y_m, 1e-6) << k;
+    EXPECT_NEAR(std::remainder(pdf->getMeanVal().yaw() - traj[k].pose.theta_rad, 2 * M_PI), 0, 1e-6)
+        << k;
     expectSonarRing(*sf, log.steps[k].sonar, "step " + std::to_string(k));
   }
   fs::remove_all(out);
