@@ -75,3 +75,34 @@ TEST(ConfigDocs, DefaultIniDocumentsEveryKeyDpslamRunReads) {
 }
 
 }  // namespace
+
+namespace {
+
+// config/laser.ini, the laser default: a valid run config whose every set key is one
+// config/default.ini documents and carries its own comment on its line.
+TEST(ConfigDocs, LaserIniSetsOnlyDocumentedKeysEachWithAComment) {
+  const std::string laser_ini = std::string(DPSLAM_SOURCE_DIR) + "/config/laser.ini";
+  const std::string text = dpslam::test::slurp(laser_ini);
+  const std::string doc = dpslam::test::slurp(kDefaultIni);
+  ASSERT_FALSE(text.empty());
+  dpslam::Config cfg = dpslam::Config::fromText(text, laser_ini);
+  ASSERT_NO_THROW(dpslam::validateRunConfig(cfg, laser_ini));
+  std::istringstream in(text);
+  std::string line, section;
+  std::size_t keys = 0;
+  while (std::getline(in, line)) {
+    const std::size_t first = line.find_first_not_of(' ');
+    if (first == std::string::npos || line[first] == ';' || line[first] == '#') continue;
+    if (line[0] == '[') {
+      section = line;
+      continue;
+    }
+    const std::string key = line.substr(0, line.find_first_of(" ="));
+    EXPECT_TRUE(documents(doc, key)) << section << " " << key << " is not in config/default.ini";
+    EXPECT_NE(line.find(';'), std::string::npos) << section << " " << key << " has no comment";
+    ++keys;
+  }
+  EXPECT_GT(keys, 20u);
+}
+
+}  // namespace
