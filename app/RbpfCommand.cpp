@@ -118,61 +118,33 @@ const char* pfAlgorithmName(mrpt::bayes::CParticleFilter::TParticleFilterAlgorit
   return "unknown";
 }
 
-}  // namespace
+/// What the filter loop leaves: the per-step rows and estimates, and its counts.
+struct RbpfRun {
+  std::string stats_csv;
+  std::vector<StampedPose> filtered;  ///< the particles' mean, carried by odometry in between
+  std::vector<std::size_t> anchors;   ///< the steps at which the filter ran (its path grew)
+  std::size_t observations = 0, inserted = 0;
+};
 
-int rbpfCommand(const Args& args) {
-  const ConfigCommandArgs a = parseConfigCommandArgs(args, "rbpf", kRbpfHelp);
-  Config cfg = Config::fromFile(a.config);
-  for (const auto& o : a.overrides) cfg.applyOverride(o);
-  if (!a.log.empty()) cfg.applyOverride("input.log=" + fs::absolute(a.log).string());
-  ignoreSectionsNotForRbpf(cfg);
-  RbpfSettings s = loadRbpfSettings(cfg, a.config);
-  cfg.requireAllKeysUsed();
-  if (!a.out.empty()) s.run.out_dir = a.out;
-  auto opts = loadMrptRbpfOptions(s.mrpt_ini_text, s.mrpt_section,
-                                  s.mrpt_config_path.empty() ? a.config : s.mrpt_config_path,
-                                  s.mrpt_key_names);
-  opts.verbosity_level = mrpt::system::LVL_ERROR;  // MRPT's INFO lines would flood stderr
-  const double max_memory_mb = s.run.limits.max_memory_mb;
-
-  LogReadOptions ro;
-  ro.max_memory_mb = max_memory_mb;
-  ro.max_steps = s.run.max_steps;
-  ro.laser_max_range_m = s.run.laser_max_range_m;
-  ro.sonar_max_range_m = s.run.sonar_max_range_m;
-  Log log = readLog(s.run.log_path, s.run.format, ro);
-  applyVirtualSonar(s.run, log);
-  resolveSensor(s.run, log);
-  ensureDirectory(s.run.out_dir);
-  lockOutputFolder(s.run.out_dir);
-
+/// Feeds every step of the log to MRPT's builder, one action and sensory frame each.
+RbpfRun runFilter(mrpt::slam::CMetricMapBuilderRBPF& builder, const Log& log, const RbpfSettings& s,
+                  const dpmap::Pose2& start) {
   using Clock = std::chrono::steady_clock;
-  const auto t_start = Clock::now();
-  const std::clock_t cpu_start = std::clock();
-  mrpt::random::getRandomGenerator().randomize(static_cast<uint32_t>(s.seed));
-
-  const dpmap::Pose2 start =
-      s.run.initial_pose_from_odometry ? log.steps.front().odometry : s.run.initial_pose;
-  mrpt::slam::CMetricMapBuilderRBPF builder(opts);
-  builder.setVerbosityLevel(mrpt::system::LVL_ERROR);
-  {
-    mrpt::poses::CPosePDFGaussian x0(mrpt::poses::CPose2D(start.x_m, start.y_m, start.theta_rad));
-    builder.initialize(mrpt::maps::CSimpleMap(), &x0);
-  }
+  const double max_memory_mb = s.run.limits.max_memory_mb;
   const auto pathLength = [&] {
     return builder.mapPDF.m_particles.empty() ? std::size_t{0}
                                               : builder.mapPDF.m_particles[0].d->robotPath.size();
   };
-
+  RbpfRun r;
   std::ostringstream stats;
   stats << "step,timestamp_s,step_s,observations,filter_updated,map_inserted,rss_mb\n";
-  std::vector<StampedPose> filtered;
-  std::vector<std::size_t> anchors;  // steps at which the filter ran (its path grew)
+  std::vector<StampedPose>& filtered = r.filtered;
+  std::vector<std::size_t>& anchors = r.anchors;
   const std::size_t initial_path = pathLength();
   std::size_t last_path = initial_path;
   dpmap::Pose2 pf_pose = start;  // particles' mean after the last filter update
   std::size_t pf_step = 0;       // the step of that update (its odometry anchors pf_pose)
-  std::size_t observations = 0, inserted = 0;
+  std::size_t &observations = r.observations, &inserted = r.inserted;
   Progress progress(log.steps.size(), s.run.progress);
   double rss_mb = residentMegabytes();
   for (std::size_t t = 0; t < log.steps.size(); ++t) {
@@ -211,9 +183,15 @@ int rbpfCommand(const Args& args) {
     progress.update(t + 1);
   }
   progress.finish();
-  const double wall_s = std::chrono::duration<double>(Clock::now() - t_start).count();
-  const double cpu_s = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
+  r.stats_csv = stats.str();
+  return r;
+}
 
+/// trajectory.tum: the most likely particle's path, one pose per filter update, each step in
+/// between placed by the odometry from the update before it.
+std::vector<StampedPose> smoothedPath(const mrpt::slam::CMetricMapBuilderRBPF& builder,
+                                      const Log& log, const std::vector<std::size_t>& anchors,
+                                      const dpmap::Pose2& start) {
   // The most likely particle's path: one pose per filter update, after the initial pose
   // (MRPT's path starts with the initial pose when it has one more entry than updates).
   std::deque<mrpt::math::TPose3D> path;
@@ -241,7 +219,55 @@ int rbpfCommand(const Args& args) {
     smoothed.push_back({log.steps[t].timestamp_s,
                         base.compose(log.steps[at].odometry.between(log.steps[t].odometry))});
   }
+  return smoothed;
+}
 
+}  // namespace
+
+int rbpfCommand(const Args& args) {
+  const ConfigCommandArgs a = parseConfigCommandArgs(args, "rbpf", kRbpfHelp);
+  Config cfg = Config::fromFile(a.config);
+  for (const auto& o : a.overrides) cfg.applyOverride(o);
+  if (!a.log.empty()) cfg.applyOverride("input.log=" + fs::absolute(a.log).string());
+  ignoreSectionsNotForRbpf(cfg);
+  RbpfSettings s = loadRbpfSettings(cfg, a.config);
+  cfg.requireAllKeysUsed();
+  if (!a.out.empty()) s.run.out_dir = a.out;
+  auto opts = loadMrptRbpfOptions(s.mrpt_ini_text, s.mrpt_section,
+                                  s.mrpt_config_path.empty() ? a.config : s.mrpt_config_path,
+                                  s.mrpt_key_names);
+  opts.verbosity_level = mrpt::system::LVL_ERROR;  // MRPT's INFO lines would flood stderr
+
+  LogReadOptions ro;
+  ro.max_memory_mb = s.run.limits.max_memory_mb;
+  ro.max_steps = s.run.max_steps;
+  ro.laser_max_range_m = s.run.laser_max_range_m;
+  ro.sonar_max_range_m = s.run.sonar_max_range_m;
+  Log log = readLog(s.run.log_path, s.run.format, ro);
+  applyVirtualSonar(s.run, log);
+  resolveSensor(s.run, log);
+  ensureDirectory(s.run.out_dir);
+  lockOutputFolder(s.run.out_dir);
+
+  using Clock = std::chrono::steady_clock;
+  const auto t_start = Clock::now();
+  const std::clock_t cpu_start = std::clock();
+  mrpt::random::getRandomGenerator().randomize(static_cast<uint32_t>(s.seed));
+
+  const dpmap::Pose2 start =
+      s.run.initial_pose_from_odometry ? log.steps.front().odometry : s.run.initial_pose;
+  mrpt::slam::CMetricMapBuilderRBPF builder(opts);
+  builder.setVerbosityLevel(mrpt::system::LVL_ERROR);
+  {
+    mrpt::poses::CPosePDFGaussian x0(mrpt::poses::CPose2D(start.x_m, start.y_m, start.theta_rad));
+    builder.initialize(mrpt::maps::CSimpleMap(), &x0);
+  }
+
+  const RbpfRun run = runFilter(builder, log, s, start);
+  const double wall_s = std::chrono::duration<double>(Clock::now() - t_start).count();
+  const double cpu_s = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
+
+  const std::vector<StampedPose> smoothed = smoothedPath(builder, log, run.anchors, start);
   const mrpt::maps::CMultiMetricMap* mm = builder.getCurrentlyBuiltMetricMap();
   auto grid = mm ? mm->mapByClass<mrpt::maps::COccupancyGridMap2D>() : nullptr;
   if (!grid)
@@ -255,7 +281,7 @@ int rbpfCommand(const Args& args) {
     odom_poses.push_back(start.compose(log.steps.front().odometry.between(st.odometry)));
   const auto out = [&](const char* name) { return (fs::path(s.run.out_dir) / name).string(); };
   writeTum(out("trajectory.tum"), smoothed);
-  writeTum(out("trajectory_filtered.tum"), filtered);
+  writeTum(out("trajectory_filtered.tum"), run.filtered);
   writeMapPng(out("map.png"), g);
   writeMapWithPathPng(out("map_path.png"), g, path_poses, &odom_poses);
   writePgmYaml(out("map.pgm"), out("map.yaml"), g);
@@ -267,7 +293,7 @@ int rbpfCommand(const Args& args) {
   // Every step as an MRPT keyframe at its trajectory.tum pose, as `dpslam run` writes it (a
   // virtual sonar is not the log's, so it stays out).
   writeSimplemap(out("map.simplemap"), log, smoothed, s.run.virtual_sonar.count == 0);
-  writeFileAtomic(out("stats.csv"), stats.str());
+  writeFileAtomic(out("stats.csv"), run.stats_csv);
 
   std::string sonar_mode = "n/a";
   if (s.run.sensor == "sonar")
@@ -289,9 +315,9 @@ int rbpfCommand(const Args& args) {
       .set("cpu_time_s", cpu_s)
       .set("time_per_step_s", wall_s / static_cast<double>(log.steps.size()))
       .set("peak_rss_mb", peakResidentMegabytes())
-      .set("filter_updates", anchors.size())
-      .set("map_insertions", inserted)
-      .set("observations", observations)
+      .set("filter_updates", run.anchors.size())
+      .set("map_insertions", run.inserted)
+      .set("observations", run.observations)
       .set("final_pose", Json::array({smoothed.back().pose.x_m, smoothed.back().pose.y_m,
                                       smoothed.back().pose.theta_rad}));
   Json input = Json::object();
@@ -311,8 +337,8 @@ int rbpfCommand(const Args& args) {
   std::fprintf(
       stderr,
       "dpslam rbpf: %zu steps, %zu particles, %zu filter updates, %.2f s, peak %.1f MB -> %s\n",
-      log.steps.size(), mrptParticleCount(opts), anchors.size(), wall_s, peakResidentMegabytes(),
-      s.run.out_dir.c_str());
+      log.steps.size(), mrptParticleCount(opts), run.anchors.size(), wall_s,
+      peakResidentMegabytes(), s.run.out_dir.c_str());
   return 0;
 }
 
