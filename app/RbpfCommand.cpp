@@ -90,8 +90,10 @@ config sections:
                              ring as one observation (inserted along the first sonar only)
              dir, progress   output folder; auto | bar | lines | off
   [limits]   max_memory_mb (as for 'dpslam run'): a configuration whose particles' maps
-             would not fit is refused before the run, and the run stops with an error
-             once its resident memory exceeds it; max_range_m and the others are read
+             would not fit is refused before the run, and once its resident memory
+             exceeds it the run stops there, writes every output of the steps done
+             (summary.json: "completed": false, "status": "stopped at a limit") and
+             exits with an error; max_range_m and the others are read
              but only 'dpslam run' applies them
 options:
   --log LOG                the log (overrides [input] log and rawlog_file)
@@ -124,6 +126,8 @@ struct RbpfRun {
   std::vector<StampedPose> filtered;  ///< the particles' mean, carried by odometry in between
   std::vector<std::size_t> anchors;   ///< the steps at which the filter ran (its path grew)
   std::size_t observations = 0, inserted = 0;
+  std::size_t done = 0;     ///< steps run
+  std::string stop_reason;  ///< why it stopped before the end ([limits] max_memory_mb)
 };
 
 /// Feeds every step of the log to MRPT's builder, one action and sensory frame each.
@@ -150,11 +154,14 @@ RbpfRun runFilter(mrpt::slam::CMetricMapBuilderRBPF& builder, const Log& log, co
   for (std::size_t t = 0; t < log.steps.size(); ++t) {
     const LogStep& step = log.steps[t];
     // As `dpslam run`: MRPT's maps grow as the robot explores, and each particle has its own.
-    if (rss_mb > max_memory_mb)
-      throw UserError(log.path + ": step " + std::to_string(log.sourceStep(t)) + ": the run uses " +
-                      Json::number(std::round(rss_mb)) +
-                      " MB, more than [limits] max_memory_mb = " +
-                      Json::number(std::round(max_memory_mb)) + " MB");
+    if (rss_mb > max_memory_mb) {
+      r.stop_reason =
+          log.path + ": step " + std::to_string(log.sourceStep(t)) + ": the run uses " +
+          Json::number(std::round(rss_mb)) +
+          " MB, more than [limits] max_memory_mb = " + Json::number(std::round(max_memory_mb)) +
+          " MB";
+      break;
+    }
     const dpmap::Pose2 u = t ? log.steps[t - 1].odometry.between(step.odometry) : dpmap::Pose2{};
     mrpt::obs::CActionCollection acts = toActions(u, step.timestamp_s, s);
     mrpt::obs::CSensoryFrame sf = toSensoryFrame(step, s.run.sensor, s.split_sonar);
@@ -181,6 +188,7 @@ RbpfRun runFilter(mrpt::slam::CMetricMapBuilderRBPF& builder, const Log& log, co
                   rss_mb = residentMegabytes());
     stats << line;
     progress.update(t + 1);
+    r.done = t + 1;
   }
   progress.finish();
   r.stats_csv = stats.str();
@@ -191,7 +199,7 @@ RbpfRun runFilter(mrpt::slam::CMetricMapBuilderRBPF& builder, const Log& log, co
 /// between placed by the odometry from the update before it.
 std::vector<StampedPose> smoothedPath(const mrpt::slam::CMetricMapBuilderRBPF& builder,
                                       const Log& log, const std::vector<std::size_t>& anchors,
-                                      const dpmap::Pose2& start) {
+                                      const dpmap::Pose2& start, std::size_t done) {
   // The most likely particle's path: one pose per filter update, after the initial pose
   // (MRPT's path starts with the initial pose when it has one more entry than updates).
   std::deque<mrpt::math::TPose3D> path;
@@ -205,9 +213,9 @@ std::vector<StampedPose> smoothedPath(const mrpt::slam::CMetricMapBuilderRBPF& b
   }
   path_steps.insert(path_steps.end(), anchors.begin(), anchors.end());
   std::vector<StampedPose> smoothed;
-  smoothed.reserve(log.steps.size());
+  smoothed.reserve(done);
   std::size_t k = 0;
-  for (std::size_t t = 0; t < log.steps.size(); ++t) {
+  for (std::size_t t = 0; t < done; ++t) {
     while (k + 1 < path_steps.size() && path_steps[k + 1] <= t) ++k;
     if (path_steps.empty()) {
       smoothed.push_back({log.steps[t].timestamp_s,
@@ -267,7 +275,8 @@ int rbpfCommand(const Args& args) {
   const double wall_s = std::chrono::duration<double>(Clock::now() - t_start).count();
   const double cpu_s = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
 
-  const std::vector<StampedPose> smoothed = smoothedPath(builder, log, run.anchors, start);
+  const std::vector<StampedPose> smoothed =
+      smoothedPath(builder, log, run.anchors, start, run.done);
   const mrpt::maps::CMultiMetricMap* mm = builder.getCurrentlyBuiltMetricMap();
   auto grid = mm ? mm->mapByClass<mrpt::maps::COccupancyGridMap2D>() : nullptr;
   if (!grid)
@@ -277,8 +286,8 @@ int rbpfCommand(const Args& args) {
 
   std::vector<dpmap::Pose2> path_poses, odom_poses;
   for (const auto& p : smoothed) path_poses.push_back(p.pose);
-  for (const auto& st : log.steps)
-    odom_poses.push_back(start.compose(log.steps.front().odometry.between(st.odometry)));
+  for (std::size_t t = 0; t < run.done; ++t)
+    odom_poses.push_back(start.compose(log.steps.front().odometry.between(log.steps[t].odometry)));
   const auto out = [&](const char* name) { return (fs::path(s.run.out_dir) / name).string(); };
   writeTum(out("trajectory.tum"), smoothed);
   writeTum(out("trajectory_filtered.tum"), run.filtered);
@@ -313,13 +322,19 @@ int rbpfCommand(const Args& args) {
       .set("seed", s.seed)
       .set("wall_time_s", wall_s)
       .set("cpu_time_s", cpu_s)
-      .set("time_per_step_s", wall_s / static_cast<double>(log.steps.size()))
+      .set("steps_completed", run.done)
+      .set("time_per_step_s", run.done ? wall_s / static_cast<double>(run.done) : 0.0)
       .set("peak_rss_mb", peakResidentMegabytes())
       .set("filter_updates", run.anchors.size())
       .set("map_insertions", run.inserted)
-      .set("observations", run.observations)
-      .set("final_pose", Json::array({smoothed.back().pose.x_m, smoothed.back().pose.y_m,
-                                      smoothed.back().pose.theta_rad}));
+      .set("observations", run.observations);
+  if (!run.stop_reason.empty())
+    summary.set("completed", false)
+        .set("status", "stopped at a limit")
+        .set("error", run.stop_reason);
+  if (!smoothed.empty())
+    summary.set("final_pose", Json::array({smoothed.back().pose.x_m, smoothed.back().pose.y_m,
+                                           smoothed.back().pose.theta_rad}));
   Json input = Json::object();
   input.set("log", s.run.log_path)
       .set("format", log.format)
@@ -334,6 +349,9 @@ int rbpfCommand(const Args& args) {
                       "MRPT's loader:\n" +
                       (s.mrpt_config_path.empty() ? std::string() : s.mrpt_ini_text));
   writeFileAtomic(out("summary.json"), summary.dump());
+  if (!run.stop_reason.empty())
+    throw UserError(run.stop_reason + "; stopped after " + std::to_string(run.done) +
+                    " steps, their results are in " + s.run.out_dir);
   std::fprintf(
       stderr,
       "dpslam rbpf: %zu steps, %zu particles, %zu filter updates, %.2f s, peak %.1f MB -> %s\n",

@@ -465,7 +465,16 @@ TEST(HostileInput, RbpfStopsOnceItsMemoryExceedsTheLimit) {
   std::vector<std::string> args = trackWith("rbpf", dir, "MappingApplication.sampleSize=5");
   args.insert(args.end(), {"--set", "limits.max_memory_mb=20"});
   expectRefused(runDpslam(args, dir),
-                {"step 0: the run uses ", "more than [limits] max_memory_mb = 20 MB"});
+                {"step 0: the run uses ", "more than [limits] max_memory_mb = 20 MB",
+                 "stopped after 0 steps, their results are in"});
+  // As `dpslam run` at a limit: the outputs of the steps done, sealed as not completed.
+  const std::string summary = slurp((dir / "out" / "summary.json").string());
+  EXPECT_NE(summary.find("\"completed\": false"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"status\": \"stopped at a limit\""), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"steps_completed\": 0"), std::string::npos) << summary;
+  for (const char* f :
+       {"trajectory.tum", "map.png", "map.gridmap.gz", "map.simplemap", "stats.csv"})
+    EXPECT_TRUE(fs::exists(dir / "out" / f)) << f;
   fs::remove_all(dir);
 }
 
