@@ -4,6 +4,7 @@
 #include "app/Config.h"
 #include "app/DpslamLogReader.h"
 #include "app/FileUtil.h"
+#include "app/ProcStatus.h"
 #include "app/RawlogReader.h"
 #include "app/RunSupport.h"
 

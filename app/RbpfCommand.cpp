@@ -11,6 +11,7 @@
 #include "app/Json.h"
 #include "app/LogReader.h"
 #include "app/MapWriters.h"
+#include "app/ProcStatus.h"
 #include "app/Rbpf.h"
 #include "app/RbpfMrpt.h"
 #include "app/RunOutputs.h"

@@ -12,6 +12,7 @@
 #include "app/Json.h"
 #include "app/LogReader.h"
 #include "app/MapWriters.h"
+#include "app/ProcStatus.h"
 #include "app/RunLimits.h"
 #include "app/RunModes.h"
 #include "app/RunOutputs.h"

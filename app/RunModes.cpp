@@ -1,5 +1,6 @@
 #include "app/RunModes.h"
 
+#include "app/ProcStatus.h"
 #include "app/RunLimits.h"
 #include "dpmap/Hierarchy.h"
 #include "dpmap/ParticleFilter.h"

@@ -8,7 +8,6 @@
 #include <unistd.h>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 
 namespace dpslam {
 namespace fs = std::filesystem;
@@ -342,29 +341,6 @@ models::RangeScanData toScan(const LogStep& step, const RunSettings& s, RunCount
     }
   }
   return scan;
-}
-
-namespace {
-double procStatusMb(const char* key) {
-  std::ifstream f("/proc/self/status");
-  std::string k;
-  while (f >> k) {
-    if (k == key) {
-      double kb = 0;
-      f >> kb;
-      return kb / 1024.0;
-    }
-    std::getline(f, k);
-  }
-  return 0;
-}
-}  // namespace
-
-double residentMegabytes() {
-  return procStatusMb("VmRSS:");
-}
-double peakResidentMegabytes() {
-  return procStatusMb("VmHWM:");
 }
 
 Progress::Progress(std::size_t total, const std::string& mode) : total_(total) {

@@ -139,10 +139,6 @@ struct RunCounters {
 /// log's, capped at [limits] max_range_m; readings at or beyond it are "no return".
 models::RangeScanData toScan(const LogStep& step, const RunSettings& s, RunCounters& counters);
 
-/// Resident set size now / at its peak (MB, from /proc/self/status).
-double residentMegabytes();
-double peakResidentMegabytes();
-
 /// A progress display on stderr: a bar with step count, rate and ETA on a terminal, plain
 /// lines every 10 % otherwise.
 class Progress {

@@ -1,5 +1,7 @@
 #include "app/Sandbox.h"
 
+#include "app/ProcStatus.h"
+
 #include <fcntl.h>
 #include <poll.h>
 #include <sys/mman.h>
@@ -14,7 +16,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <exception>
-#include <fstream>
 #include <new>
 #include <string>
 #include <utility>
@@ -85,21 +86,6 @@ void operator delete[](void* p, const std::nothrow_t&) noexcept {
 
 namespace dpslam {
 namespace {
-
-/// A size of this process from /proc/self/status ("VmSize:", "VmData:"), in bytes.
-double statusBytes(const char* key) {
-  std::ifstream f("/proc/self/status");
-  std::string k;
-  while (f >> k) {
-    if (k == key) {
-      double kb = 0;
-      f >> kb;
-      return kb * 1024.0;
-    }
-    std::getline(f, k);
-  }
-  return 0;
-}
 
 bool writeAll(int fd, const void* data, std::size_t n) {
   const auto* p = static_cast<const char*>(data);
@@ -186,10 +172,10 @@ void limitAddressSpaceGrowth(double memory_mb) {
   // bounds AddressSanitizer's allocator, which maps its chunks inside a range it reserved at
   // start-up and that RLIMIT_AS therefore does not see. Soft limits only: a later request may
   // raise them again (up to the hard limit).
-  for (const auto& [resource, key] : {std::pair{RLIMIT_AS, "VmSize:"}, {RLIMIT_DATA, "VmData:"}}) {
+  for (const auto& [resource, key] : {std::pair{RLIMIT_AS, "VmSize"}, {RLIMIT_DATA, "VmData"}}) {
     struct rlimit r {};
     if (::getrlimit(resource, &r) != 0) continue;
-    const double now = statusBytes(key);
+    const double now = static_cast<double>(selfStatusBytes(key).value_or(0));
     if (memory_mb > 0 && now > 0) {
       const double want = now + memory_mb * 1024.0 * 1024.0;
       r.rlim_cur = (r.rlim_max != RLIM_INFINITY && want > static_cast<double>(r.rlim_max))

@@ -1,6 +1,6 @@
 #include "app/MapWriters.h"
 #include "app/Config.h"
-#include "app/RunSupport.h"
+#include "app/ProcStatus.h"
 #include "tests/app/Sanitized.h"
 
 #include <mrpt/io/CFileGZInputStream.h>

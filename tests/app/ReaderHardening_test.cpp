@@ -5,7 +5,7 @@
 #include "app/Config.h"
 #include "app/EvalIO.h"
 #include "app/LogReader.h"
-#include "app/RunSupport.h"
+#include "app/ProcStatus.h"
 #include "app/Sandbox.h"
 #include "app/TrajectoryIO.h"
 
