@@ -3,38 +3,18 @@
 #include "app/Config.h"
 #include "app/FileUtil.h"
 #include "app/Json.h"
+#include "app/NumberLines.h"
 #include "app/StderrCapture.h"
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include <cerrno>
 #include <cmath>
-#include <cstdlib>
 #include <optional>
 
 namespace dpslam {
 
 namespace {
-
-std::vector<std::string> splitTokens(const std::string& line) {
-  std::vector<std::string> tokens;
-  std::size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
-    if (i >= line.size()) break;
-    const std::size_t b = i;
-    while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
-    tokens.push_back(line.substr(b, i - b));
-  }
-  // '#' (TUM, dpslam) and '%' (MRPT's text matrices) start comments.
-  if (!tokens.empty() && (tokens[0][0] == '#' || tokens[0][0] == '%')) tokens.clear();
-  return tokens;
-}
-
-std::string lineWhere(const std::string& origin, std::size_t line_no) {
-  return origin + ":" + std::to_string(line_no) + ": ";
-}
 
 std::size_t columnsOf(TrajectoryFormat f) {
   switch (f) {
@@ -82,9 +62,9 @@ TrajectoryFile parsePoses(const std::string& text, const std::string& origin,
   std::vector<StampedPose>& out = file.poses;
   forEachLine(text, [&](const std::string& line, std::size_t n) {
     if (!format) {
-      const auto tokens = splitTokens(line);
-      if (tokens.empty()) return;
-      format = formatOfColumns(tokens.size(), lineWhere(origin, n));
+      const std::size_t columns = countColumns(line);
+      if (columns == 0) return;
+      format = formatOfColumns(columns, lineWhere(origin, n));
     }
     const auto v = parseNumberLine(line, origin, n, columnsOf(*format), columnNames(*format));
     if (v.empty()) return;
@@ -133,33 +113,6 @@ TrajectoryFile parsePoses(const std::string& text, const std::string& origin,
 }
 
 }  // namespace
-
-std::vector<double> parseNumberLine(const std::string& line, const std::string& origin,
-                                    std::size_t line_no, std::size_t columns, const char* what) {
-  const auto where = [&] { return lineWhere(origin, line_no); };
-  const std::vector<std::string> tokens = splitTokens(line);
-  if (tokens.empty()) return {};
-  if (tokens.size() != columns)
-    throw UserError(where() + "expected " + std::to_string(columns) + " columns (" + what +
-                    "), got " + std::to_string(tokens.size()));
-  std::vector<double> values;
-  values.reserve(columns);
-  for (std::size_t c = 0; c < tokens.size(); ++c) {
-    const char* s = tokens[c].c_str();
-    char* end = nullptr;
-    errno = 0;
-    const double v = std::strtod(s, &end);
-    // A token with a NUL byte inside: strtod stops there, the rest must not be ignored.
-    if (end == s || end != s + tokens[c].size())
-      throw UserError(where() + "column " + std::to_string(c + 1) + " '" + tokens[c] +
-                      "' is not a number");
-    if (!std::isfinite(v) || errno == ERANGE)
-      throw UserError(where() + "column " + std::to_string(c + 1) + " '" + tokens[c] +
-                      "' is not a finite number");
-    values.push_back(v);
-  }
-  return values;
-}
 
 const char* describeTrajectoryFormat(TrajectoryFormat format) {
   switch (format) {

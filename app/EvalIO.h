@@ -1,6 +1,5 @@
 #pragma once
-/// Input readers of `dpslam eval`: trajectories (TUM and MRPT's ground-truth text), map PNGs, and
-/// the strict line parser they share with Relations.cpp.
+/// Input readers of `dpslam eval`: trajectories (TUM and MRPT's ground-truth text) and map PNGs.
 
 #include "app/EvalMetrics.h"
 
@@ -9,26 +8,6 @@
 #include <vector>
 
 namespace dpslam {
-
-/// Parses one data line into exactly `columns` finite numbers. Returns an empty vector for a
-/// blank line or a comment ('#', or MRPT's '%', as first non-blank character). Throws UserError
-/// "ORIGIN:LINE: ..." naming the problem (`what` describes the expected columns).
-std::vector<double> parseNumberLine(const std::string& line, const std::string& origin,
-                                    std::size_t line_no, std::size_t columns, const char* what);
-
-/// Calls `fn(line, line_no)` for every line of `text` (1-based numbers, '\r' stripped).
-template <class Fn>
-void forEachLine(const std::string& text, Fn&& fn) {
-  std::size_t pos = 0, line_no = 0;
-  while (pos < text.size()) {
-    std::size_t end = text.find('\n', pos);
-    if (end == std::string::npos) end = text.size();
-    std::size_t len = end - pos;
-    if (len > 0 && text[pos + len - 1] == '\r') --len;
-    fn(text.substr(pos, len), ++line_no);
-    pos = end + 1;
-  }
-}
 
 /// The trajectory text formats `dpslam eval` reads, told apart by their number of columns.
 enum class TrajectoryFormat {

@@ -6,7 +6,6 @@
 #include "app/FileUtil.h"
 #include "app/ProcStatus.h"
 #include "app/RawlogReader.h"
-#include "app/RunSupport.h"
 
 #include <cctype>
 #include <charconv>

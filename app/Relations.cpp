@@ -1,8 +1,8 @@
 #include "app/Relations.h"
 
 #include "app/Config.h"
-#include "app/EvalIO.h"
 #include "app/FileUtil.h"
+#include "app/NumberLines.h"
 
 namespace dpslam {
 
