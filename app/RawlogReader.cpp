@@ -2,10 +2,10 @@
 
 #include "app/Config.h"
 #include "app/FileUtil.h"
+#include "app/MrptRead.h"
 #include "app/RunLimits.h"
 #include "app/Sandbox.h"
 
-#include <mrpt/io/CStream.h>
 #include <mrpt/obs/CActionCollection.h>
 #include <mrpt/obs/CActionRobotMovement2D.h>
 #include <mrpt/obs/CObservation2DRangeScan.h>
@@ -20,138 +20,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
-#include <new>
 #include <sstream>
-#include <stdexcept>
 #include <vector>
 
 namespace dpslam {
 namespace {
-
-/// mrpt::io::CStream over an InputFile, so MRPT deserialises straight from the (possibly
-/// gzipped) file. A zlib error is kept here and reported as a short read, which MRPT turns
-/// into an exception; the reader then reports the kept message instead of MRPT's.
-class InputFileStream : public mrpt::io::CStream {
- public:
-  explicit InputFileStream(InputFile& f) : f_(f) {}
-  size_t Read(void* buf, size_t n) override {
-    try {
-      return f_.read(buf, n);
-    } catch (const UserError& e) {
-      error_ = e.what();
-      return 0;
-    }
-  }
-  size_t Write(const void*, size_t) override { return 0; }
-  uint64_t Seek(int64_t, CStream::TSeekOrigin) override { return f_.position(); }
-  uint64_t getTotalBytesCount() const override { return 0; }
-  uint64_t getPosition() const override { return f_.position(); }
-  std::string getStreamDescription() const override { return f_.path(); }
-  const std::string& error() const { return error_; }
-
- private:
-  InputFile& f_;
-  std::string error_;
-};
-
-/// What an exception of MRPT's deserialiser says about the bytes, in this program's words: MRPT's
-/// texts span many lines (nested "Exception while parsing typed object 'X'", "Original
-/// exception:", call stack backtraces) and speak of its internals ("bug in deserialization",
-/// "streaming header"). Only the classes being parsed (named by the file) are kept from them.
-struct MrptReadError {
-  enum class Kind {
-    kTruncated,     ///< a short read: the object goes on past the end of the data
-    kNotAnObject,   ///< no MRPT object header where one must start
-    kUnknownClass,  ///< a class MRPT does not know
-    kBadVersion,    ///< a format version the class does not have
-    kBadEnd,        ///< the object's data does not end where it should
-    kTooLarge,      ///< a length field asks for more memory than can be allocated
-    kCorrupt,       ///< anything else the object's own reader refused
-  };
-  Kind kind = Kind::kCorrupt;
-  std::string classes;     ///< "CSensoryFrame > CObservation2DRangeScan" (outermost first)
-  std::string class_name;  ///< the unknown class (kUnknownClass)
-  std::string version;     ///< the unknown version number (kBadVersion)
-
-  /// ", while reading A > B" (the classes being read), or "".
-  std::string reading() const { return classes.empty() ? "" : ", while reading " + classes; }
-
-  std::string describe() const {
-    switch (kind) {
-      case Kind::kTruncated:
-        return "the data ends in the middle of the object (truncated rawlog)" + reading();
-      case Kind::kNotAnObject:
-        if (classes.empty()) return "no MRPT object starts there (corrupt, or not an MRPT rawlog)";
-        return "no valid object header (corrupt data)" + reading();
-      case Kind::kUnknownClass:
-        return "unknown class '" + class_name +
-               "' (a corrupt class name, or a class of a newer MRPT)" + reading();
-      case Kind::kBadVersion:
-        return "unknown format version " + version + " (corrupt, or written by a newer MRPT)" +
-               reading();
-      case Kind::kBadEnd:
-        return "the object does not end where its format says (corrupt data)" + reading();
-      case Kind::kTooLarge:
-        return "an object claims more memory than its data could need (a corrupt length "
-               "field?)" +
-               reading();
-      case Kind::kCorrupt:
-        break;
-    }
-    return "a value its class refuses (corrupt data)" + reading();
-  }
-};
-
-/// The text between `open` and the next `close` after `key` in `text` ("" if absent).
-std::string quotedAfter(const std::string& text, const std::string& key, char quote = '\'') {
-  const auto k = text.find(key);
-  if (k == std::string::npos) return "";
-  const auto b = text.find(quote, k + key.size());
-  if (b == std::string::npos) return "";
-  const auto e = text.find(quote, b + 1);
-  return e == std::string::npos ? "" : text.substr(b + 1, e - b - 1);
-}
-
-MrptReadError classifyMrptReadError(const std::exception& ex, bool eof) {
-  const std::string what = ex.what();
-  MrptReadError r;
-  // The classes being parsed, outermost first (MRPT names the stream after them: "from PATH").
-  const std::string typed = "Exception while parsing typed object '";
-  std::vector<std::string> chain;
-  for (auto at = what.find(typed); at != std::string::npos; at = what.find(typed, at + 1)) {
-    const auto b = at + typed.size();
-    const auto e = what.find('\'', b);
-    if (e == std::string::npos) break;
-    const std::string cls = what.substr(b, e - b);
-    if (!cls.empty() && cls.size() <= 120 && cls.find('/') == std::string::npos &&
-        (chain.empty() || chain.back() != cls))
-      chain.push_back(cls);
-  }
-  for (const auto& c : chain) r.classes += (r.classes.empty() ? "" : " > ") + c;
-  using K = MrptReadError::Kind;
-  const auto has = [&](const char* s) { return what.find(s) != std::string::npos; };
-  if (eof) {
-    r.kind = K::kTruncated;
-  } else if (dynamic_cast<const std::bad_alloc*>(&ex) ||
-             dynamic_cast<const std::length_error*>(&ex) || has("bad_alloc") ||
-             has("bad_array_new_length") || has("vector::") || has("basic_string::")) {
-    r.kind = K::kTooLarge;
-  } else if (has("which is not registered")) {
-    r.kind = K::kUnknownClass;
-    r.class_name = quotedAfter(what, "Stored object has class");
-  } else if (has("unknown serialization version")) {
-    r.kind = K::kBadVersion;
-    r.version = quotedAfter(what, "unknown serialization version number:");
-  } else if (has("end-flag missing")) {
-    r.kind = K::kBadEnd;
-  } else if (has("(EOF?)") || has("due to EOF")) {
-    r.kind = K::kTruncated;
-  } else if (has("streaming header") || has("Class name has more than") ||
-             has("Cannot read object class name") || has("Stored class does not match")) {
-    r.kind = K::kNotAnObject;
-  }
-  return r;
-}
 
 dpmap::Pose2 toPose2(const mrpt::poses::CPose2D& p) {
   return {p.x(), p.y(), p.phi()};
@@ -197,7 +70,7 @@ class RawlogParser {
         const MrptReadError r = classifyMrptReadError(e, eof);
         const std::string where = "the object at byte " + std::to_string(at_byte) +
                                   (in.compressed() ? " of the decompressed data" : "");
-        fail("cannot deserialise " + where + ": " + r.describe());
+        fail("cannot deserialise " + where + ": " + r.describe("rawlog"));
       }
       ++stats_.entries;
       handle(obj);

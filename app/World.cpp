@@ -2,9 +2,9 @@
 
 #include "app/FileUtil.h"
 #include "app/GzOutput.h"
+#include "app/MrptRead.h"
 #include "models/WorldGenerator.h"
 
-#include <mrpt/io/CFileGZInputStream.h>
 #include <mrpt/maps/COccupancyGridMap2D.h>
 #include <mrpt/serialization/CArchive.h>
 
@@ -62,20 +62,27 @@ models::OccupancyWorld loadWorldPng(const std::string& path, double resolution_m
 
 models::OccupancyWorld loadWorldGridmap(const std::string& path, double occupied_below_free_prob) {
   requireFile(path);
-  mrpt::maps::COccupancyGridMap2D grid;
+  InputFile in(path);  // gzip or plain; a corrupt or truncated gzip stream is an error
+  InputFileStream stream(in);
+  auto archive = mrpt::serialization::archiveFrom(stream);
+  if (in.atEnd()) throw UserError(path + ": the file is empty (not an MRPT gridmap)");
+  mrpt::serialization::CSerializable::Ptr obj;
   try {
-    mrpt::io::CFileGZInputStream in;
-    if (!in.open(path)) throw UserError(path + ": cannot open the gridmap");
-    auto arch = mrpt::serialization::archiveFrom(in);
-    arch >> grid;
-  } catch (const UserError&) {
-    throw;
+    obj = archive.ReadObject();
   } catch (const std::exception& e) {
-    std::string msg = e.what();
-    const auto nl = msg.find('\n');
-    if (nl != std::string::npos) msg = msg.substr(0, nl);
-    throw UserError(path + ": not a readable MRPT gridmap (COccupancyGridMap2D): " + msg);
+    if (!stream.error().empty()) throw UserError(stream.error());
+    const bool eof =
+        dynamic_cast<const mrpt::serialization::CExceptionEOF*>(&e) != nullptr || in.atEnd();
+    // MRPT's text is not shown: it names MRPT's internals, not what is wrong with the file.
+    throw UserError(path + ": cannot deserialise the gridmap at byte 0: " +
+                    classifyMrptReadError(e, eof).describe("gridmap"));
   }
+  if (!obj) throw UserError(path + ": holds a null MRPT object, not a gridmap");
+  const auto map = std::dynamic_pointer_cast<mrpt::maps::COccupancyGridMap2D>(obj);
+  if (!map)
+    throw UserError(path + ": holds an MRPT " + obj->GetRuntimeClass()->className +
+                    ", not a gridmap (mrpt::maps::COccupancyGridMap2D)");
+  const mrpt::maps::COccupancyGridMap2D& grid = *map;
   const int nx = static_cast<int>(grid.getSizeX()), ny = static_cast<int>(grid.getSizeY());
   if (nx <= 0 || ny <= 0) throw UserError(path + ": the gridmap is empty");
   models::OccupancyWorld w =

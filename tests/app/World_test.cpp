@@ -4,12 +4,17 @@
 #include "app/FileUtil.h"
 #include "tests/app/TestFiles.h"
 
+#include <mrpt/io/CFileGZOutputStream.h>
+#include <mrpt/poses/CPose2D.h>
+#include <mrpt/serialization/CArchive.h>
+
 #include <gtest/gtest.h>
 
 #include <unistd.h>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 using dpslam::Config;
 using dpslam::UserError;
@@ -121,5 +126,68 @@ TEST(World, BadFilesAreUserErrorsNamingTheFile) {
   } catch (const UserError& e) {
     EXPECT_NE(std::string(e.what()).find("bounds_m"), std::string::npos) << e.what();
   }
+  fs::remove_all(d);
+}
+
+TEST(World, UnreadableGridmapsAreOneLineErrorsInOwnWords) {
+  // MRPT's deserialiser explains a failure in terms of its internals, over many lines ("bug in
+  // deserialization", "Cannot read requested number of bytes", stack traces): the loader says
+  // what is wrong with the file instead, on one line naming it.
+  const fs::path d = tempDir("unreadable_gridmap");
+  const std::string good_gz = (d / "good.gridmap.gz").string();
+  dpslam::saveWorldGridmap(good_gz, sample());
+  const std::string good = dpslam::readFileMaybeGz(good_gz);
+  const std::string good_gz_bytes = dpslam::test::slurp(good_gz);
+  ASSERT_GT(good.size(), 100u);
+  const auto write = [&](const std::string& name, const std::string& bytes) {
+    const std::string p = (d / name).string();
+    std::ofstream(p, std::ios::binary) << bytes;
+    return p;
+  };
+  const auto gzip = [&](const std::string& name, const std::string& bytes) {
+    const std::string p = (d / name).string();
+    mrpt::io::CFileGZOutputStream f(p);
+    f.Write(bytes.data(), bytes.size());
+    return p;
+  };
+  const auto check = [&](const std::string& p, const std::vector<std::string>& parts) {
+    SCOPED_TRACE(p);
+    std::string m;
+    try {
+      dpslam::loadWorldGridmap(p, 0.5);
+      ADD_FAILURE() << "no error";
+      return;
+    } catch (const UserError& e) {
+      m = e.what();
+    }
+    EXPECT_EQ(m.rfind(p + ": ", 0), 0u) << m;
+    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+    for (const auto& part : parts) EXPECT_NE(m.find(part), std::string::npos) << m;
+    for (const char* mrpt :
+         {"bug in", "deserialization method", "xception", "Original", "Call stack", "backtrace",
+          "streaming header", "registered", "EOF", "Cannot read", "Assert",
+          "Message:", "Location:", ".cpp", "CArchive", "====", "end-flag"})
+      EXPECT_EQ(m.find(mrpt), std::string::npos) << "MRPT's wording '" << mrpt << "': " << m;
+  };
+  const std::string half = good.substr(0, good.size() / 2);
+  const std::string garbage = "this is not a gridmap, only some text\n" + std::string(200, 'x');
+  check(write("cut.gridmap", half), {"truncated gridmap"});
+  check(gzip("cut.gridmap.gz", half), {"truncated gridmap"});
+  check(write("cut-gzip.gridmap.gz", good_gz_bytes.substr(0, good_gz_bytes.size() / 2)),
+        {"truncated gzip file"});
+  check(write("garbage.gridmap", garbage), {"not an MRPT gridmap"});
+  check(gzip("garbage.gridmap.gz", garbage), {"not an MRPT gridmap"});
+  check(write("empty.gridmap", ""), {"empty"});
+  // An MRPT object of another class.
+  const std::string pose = (d / "pose.gridmap.gz").string();
+  {
+    mrpt::io::CFileGZOutputStream f(pose);
+    auto arch = mrpt::serialization::archiveFrom(f);
+    arch << mrpt::poses::CPose2D(1, 2, 0.5);
+  }
+  check(pose, {"holds an MRPT mrpt::poses::CPose2D, not a gridmap"});
+  // The good file still reads.
+  EXPECT_EQ(dpslam::loadWorldGridmap(write("good.gridmap", good), 0.5).occupiedCount(),
+            sample().occupiedCount());
   fs::remove_all(d);
 }
