@@ -214,6 +214,7 @@ ResultRow doRun(const Experiment& e, const BatchRun& run, const std::string& out
     }
     overrides.insert(overrides.end(), run.overrides.begin(), run.overrides.end());
     const CompareSetup c = loadCompareSetup(ds->config, overrides, run_dir);
+    requireLogFile(c.run);  // naming the dataset config's [input] log, not the run's copy
     const std::string cfg = (fs::path(run_dir) / "config.in.ini").string();
     writeFileAtomic(cfg, run.method == "dpslam" ? c.dpslam_ini : c.rbpf_ini);
     const std::string log = (fs::path(run_dir) / "child.log").string();

@@ -135,6 +135,7 @@ int compareCommand(const Args& args) {
   const CompareSetup probe = loadCompareSetup(a.config, a.overrides);
   const std::string final_dir = a.out.empty() ? probe.out_dir : a.out;
   const CompareSetup c = loadCompareSetup(a.config, a.overrides, final_dir);
+  requireLogFile(c.run);  // before any child runs, naming this config's [input] log
   const fs::path final_path = fs::absolute(final_dir).lexically_normal();
   const std::string work = (final_path.parent_path() / ("." + final_path.filename().string() +
                                                         ".partial-" + std::to_string(::getpid())))

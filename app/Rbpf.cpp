@@ -166,13 +166,15 @@ RbpfSettings loadRbpfSettings(Config& cfg, const std::string& config_path) {
   if (s.mrpt_section.empty()) throw UserError(cfg.where("rbpf", "mrpt_section") + ": empty");
   s.mrpt_config_path = cfg.getString("rbpf", "mrpt_config", "");
   // A stock rbpf-slam INI names its log in the MRPT section (relative to the INI's folder).
-  if (!cfg.has("input", "log") && s.mrpt_config_path.empty() &&
-      cfg.has(s.mrpt_section, "rawlog_file"))
+  const bool log_from_mrpt_section = !cfg.has("input", "log") && s.mrpt_config_path.empty() &&
+                                     cfg.has(s.mrpt_section, "rawlog_file");
+  if (log_from_mrpt_section)
     cfg.applyOverride("input.log=" + cfg.getString(s.mrpt_section, "rawlog_file", ""), false);
   if (!cfg.has("input", "log"))
     throw UserError(cfg.origin() + ": no log: give --log LOG, [input] log, or [" + s.mrpt_section +
                     "] rawlog_file");
   loadInputSettings(cfg, config_path, s.run);
+  if (log_from_mrpt_section) s.run.log_given_by = cfg.where(s.mrpt_section, "rawlog_file");
   loadInitialPose(cfg, "rbpf", s.run);
   s.run.limits = loadRunLimits(cfg);
   s.seed = static_cast<uint64_t>(cfg.getInt("rbpf", "seed", 1, 0, 4294967295L));

@@ -141,6 +141,8 @@ int rbpfCommand(const Args& args) {
   ro.max_steps = s.run.max_steps;
   ro.laser_max_range_m = s.run.laser_max_range_m;
   ro.sonar_max_range_m = s.run.sonar_max_range_m;
+  if (!a.log.empty()) s.run.log_given_by = "--log";
+  requireLogFile(s.run);
   Log log = readLog(s.run.log_path, s.run.format, ro);
   applyVirtualSonar(s.run, log);
   resolveSensor(s.run, log);

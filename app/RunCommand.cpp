@@ -289,6 +289,7 @@ int runCommand(const Args& args) {
   ro.laser_max_range_m = s.laser_max_range_m;
   ro.sonar_max_range_m = s.sonar_max_range_m;
   ro.max_memory_mb = s.limits.max_memory_mb;
+  requireLogFile(s);  // an error naming the config key, not only the path
   Log log = readLog(s.log_path, s.format, ro);
   applyVirtualSonar(s, log);          // [input] virtual_sonar: sonar readings from the laser
   resolveSensor(s, log);              // "auto" -> sonar or laser; checks the log has that data

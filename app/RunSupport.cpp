@@ -1,5 +1,6 @@
 #include "app/RunSupport.h"
 
+#include "app/FileUtil.h"
 #include "app/Json.h"
 #include "app/LogReader.h"
 #include "app/SimulateConfig.h"
@@ -107,6 +108,7 @@ SensorSettings loadSensorSettings(Config& cfg, const std::string& sec, SensorMod
 
 void loadInputSettings(Config& cfg, const std::string& config_path, RunSettings& s) {
   s.log_path = relativeTo(config_path, cfg.requireString("input", "log"));
+  s.log_given_by = cfg.where("input", "log");
   s.format = cfg.getChoice("input", "format", "auto", {"auto", "rawlog", "carmen", "dpslam"});
   s.max_steps = static_cast<std::size_t>(cfg.getInt("input", "max_steps", 0, 0, 1L << 40));
   s.sensor = cfg.getChoice("input", "sensor", "auto", {"auto", "sonar", "laser"});
@@ -131,6 +133,15 @@ void loadInputSettings(Config& cfg, const std::string& config_path, RunSettings&
       cfg.getDouble("input", "scan_match_max_correction_rad", d.max_correction_rad, 0, 3.15);
   s.scan_match.min_goodness =
       cfg.getDouble("input", "scan_match_min_goodness", d.min_goodness, 0, 1);
+}
+
+void requireLogFile(const RunSettings& s) {
+  try {
+    ::close(openRegularFile(s.log_path));  // the same words as the readers would use
+  } catch (const UserError& e) {
+    if (s.log_given_by.empty()) throw;
+    throw UserError(s.log_given_by + ": " + e.what());
+  }
 }
 
 void loadInitialPose(Config& cfg, const std::string& section, RunSettings& s) {

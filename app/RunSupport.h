@@ -57,6 +57,9 @@ struct SensorSettings {
 struct RunSettings {
   // [input]
   std::string log_path;
+  /// Where log_path was given, for errors about the file: "CONFIG [input] log" (Config::where),
+  /// "--set input.log=... [input] log", "--log".
+  std::string log_given_by;
   std::string format = "auto";
   std::size_t max_steps = 0;
   std::string sensor = "auto";  ///< sonar | laser | auto
@@ -101,6 +104,10 @@ SensorSettings loadSensorSettings(Config& cfg, const std::string& section, Senso
 
 /// Reads only [input] into `s` (relative log paths are relative to the config's folder).
 void loadInputSettings(Config& cfg, const std::string& config_path, RunSettings& s);
+/// Checks that the log names a regular file that can be opened, before anything reads it or
+/// runs on it. Throws UserError "CONFIG [input] log: PATH: no such file" (or what else is
+/// wrong), naming where the path was given (RunSettings::log_given_by).
+void requireLogFile(const RunSettings& s);
 /// Reads `initial_pose` of `section` (odometry | zero | "x y theta") into `s`.
 void loadInitialPose(Config& cfg, const std::string& section, RunSettings& s);
 

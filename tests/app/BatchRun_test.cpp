@@ -203,6 +203,26 @@ TEST(BatchRun, MisspelledSweptKeyIsRefusedBeforeAnyRun) {
   fs::remove_all(d);
 }
 
+// A dataset whose log is missing: the run fails before its method starts, and its error names
+// where the log was given (the dataset's set = ...) and the path, not the run folder's copy of
+// the config.
+TEST(BatchRun, AMissingLogIsTheRunsErrorNamingItsKey) {
+  const fs::path d = tempDir("nolog");
+  const std::string exp = (d / "exp.ini").string();
+  const std::string log = (d / "nowhere.rawlog").string();
+  std::ofstream(exp) << "[batch]\nmethods = dpslam\n[dataset.track]\nconfig = " << kSource
+                     << "/config/compare-track.ini\nset = input.log=" << log << "\n";
+  std::string err;
+  EXPECT_EQ(dpslam("batch " + exp + " --out " + (d / "out").string(), d, &err), 1) << err;
+  const auto rows = results(d / "out");
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0].status, "failed");
+  EXPECT_NE(rows[0].error.find("[input] log: " + log + ": no such file"), std::string::npos)
+      << rows[0].error;
+  EXPECT_EQ(rows[0].error.find("config.in.ini"), std::string::npos) << rows[0].error;
+  fs::remove_all(d);
+}
+
 TEST(BatchRun, CollectMergesResultsFromSeveralMachines) {
   const fs::path d = tempDir("collect");
   const std::string exp = (d / "exp.ini").string();

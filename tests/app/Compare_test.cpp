@@ -285,8 +285,16 @@ TEST(Compare, BadInputIsAOneLineErrorAndLeavesNoOutput) {
   expectError(" --set MappingApplication.sampleSize=-3", "sampleSize: '-3' must be >= 1");
   expectError(" --set rbpf_motion.model=thesis", "[rbpf_motion] model");
   expectError(" --set filter.particles=0", "[filter] particles");
-  // The log is missing: validation passes, the first child fails; nothing is written.
-  expectError(" --set input.log=/nonexistent.rawlog", "DP-SLAM failed");
+  // The log is missing: refused before any child runs, naming where the path was given.
+  expectError(" --set input.log=/nonexistent.rawlog",
+              "--set input.log=/nonexistent.rawlog [input] log: /nonexistent.rawlog: no such file");
+  {
+    const Result r = dpslam("compare " + kCompare + kShort +
+                                " --set input.log=/nonexistent.rawlog --out " + (d / "x").string(),
+                            d);
+    EXPECT_EQ(r.err.find("running"), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
   const Result h = dpslam("compare --help", d);
   EXPECT_EQ(h.code, 0);
   EXPECT_NE(h.out.find("[groundtruth]"), std::string::npos);

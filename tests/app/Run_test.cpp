@@ -582,7 +582,16 @@ TEST(Run, BadInputIsAOneLineErrorWithoutOutputs) {
   check(kDefault + " --set sensor.resolution_m=-1", "[sensor] resolution_m");
   check(kDefault + " --set sensor.sigma_m=abc", "[sensor] sigma_m");
   check(kDefault + " --set filter.resampling=bogus", "[filter] resampling");
-  check(kDefault + " --set input.log=/nonexistent.rawlog", "/nonexistent.rawlog");
+  check(kDefault + " --set input.log=/nonexistent.rawlog",
+        "--set input.log=/nonexistent.rawlog [input] log: /nonexistent.rawlog: no such file");
+  // A config's [input] log naming a missing file: the error names the config's key and the
+  // path (relative to the config's folder).
+  const std::string missing_log = (dir / "missing-log.ini").string();
+  std::ofstream(missing_log) << "[input]\nlog = nowhere.rawlog\n";
+  check(missing_log,
+        missing_log + " [input] log: " + (dir / "nowhere.rawlog").string() + ": no such file");
+  check(missing_log + " --set input.log=" + dir.string(),
+        "--set input.log=" + dir.string() + " [input] log: " + dir.string() + ": ");
   check(kDefault + " --set input.sensor=laser", "no laser data");
   check(kDefault + " --bogus", "unknown option");
   check(kDefault + " --set filter.mode=layered", "[filter] mode");
