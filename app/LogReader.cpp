@@ -4,8 +4,8 @@
 #include "app/Config.h"
 #include "app/DpslamLogReader.h"
 #include "app/FileUtil.h"
+#include "app/ProcStatus.h"
 #include "app/RawlogReader.h"
-#include "app/RunSupport.h"
 
 #include <cctype>
 #include <charconv>
