@@ -4,6 +4,7 @@
 #include "app/Batch.h"
 #include "app/FileUtil.h"
 #include "app/Json.h"
+#include "tests/app/Processes.h"
 #include "tests/app/TestFiles.h"
 
 #include <gtest/gtest.h>
@@ -255,23 +256,6 @@ TEST(BatchRun, CollectMergesResultsFromSeveralMachines) {
 
 // --- Signals -------------------------------------------------------------------------------
 
-/// The pids of the processes (other than this one) whose command line mentions `needle`.
-std::vector<pid_t> processesMentioning(const std::string& needle) {
-  std::vector<pid_t> found;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator("/proc", ec)) {
-    const std::string name = e.path().filename().string();
-    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
-    const pid_t pid = static_cast<pid_t>(std::stol(name));
-    if (pid == ::getpid()) continue;
-    std::string cmd = slurp(e.path() / "cmdline");
-    std::replace(cmd.begin(), cmd.end(), '\0', ' ');
-    // A zombie (exited, not yet reaped) holds no command line: it runs nothing.
-    if (cmd.find(needle) != std::string::npos) found.push_back(pid);
-  }
-  return found;
-}
-
 /// Starts `dpslam batch ARGS` in a process group of its own (as a shell starts a job), stderr
 /// to `err`.
 pid_t spawnBatch(const std::vector<std::string>& args, const fs::path& err) {
@@ -336,7 +320,7 @@ void checkBatchInterrupted(int sig, bool to_group, const std::string& name) {
   ASSERT_EQ(::kill(to_group ? -pid : pid, sig), 0);
   const int status = waitAtMost(pid, 300);
   // Nothing the batch started may outlive it (each process names the output folder).
-  const std::vector<pid_t> left = processesMentioning(out.string());
+  const std::vector<pid_t> left = dpslam::test::processesMentioning(out.string());
   for (pid_t p : left) ::kill(p, SIGKILL);
   const std::string err = slurp(d / "stderr.txt");
   ASSERT_NE(status, -1) << "the batch did not end: " << err;

@@ -8,6 +8,7 @@
 #include "app/Json.h"
 #include "app/TrajectoryIO.h"
 #include "tests/app/BoundedRun.h"
+#include "tests/app/Processes.h"
 #include "tests/app/TestFiles.h"
 
 #include <mrpt/io/CFileGZInputStream.h>
@@ -319,23 +320,6 @@ std::vector<pid_t> childrenOf(pid_t parent) {
   return found;
 }
 
-/// The processes (other than this one) whose command line mentions `needle` (a zombie, exited
-/// but not yet reaped, has none: it runs nothing).
-std::vector<pid_t> processesMentioning(const std::string& needle) {
-  std::vector<pid_t> found;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator("/proc", ec)) {
-    const std::string name = e.path().filename().string();
-    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
-    const pid_t pid = static_cast<pid_t>(std::stol(name));
-    if (pid == ::getpid()) continue;
-    std::string cmd = slurp(e.path() / "cmdline");
-    std::replace(cmd.begin(), cmd.end(), '\0', ' ');
-    if (cmd.find(needle) != std::string::npos) found.push_back(pid);
-  }
-  return found;
-}
-
 TEST(Compare, SigtermToCompareAloneStopsItsChildAndLeavesNoOutput) {
   // The whole track with 30 particles: DP-SLAM runs about a minute in compare's child. SIGTERM
   // goes to compare alone (not its process group), once the child has begun its steps: the
@@ -365,7 +349,7 @@ TEST(Compare, SigtermToCompareAloneStopsItsChildAndLeavesNoOutput) {
       });
   // Whatever compare started and left running: every process it started names the output
   // folder's parent (compare's own children's pids were recorded too).
-  const std::vector<pid_t> left = processesMentioning(d.string());
+  const std::vector<pid_t> left = dpslam::test::processesMentioning(d.string());
   for (pid_t c : left) ::kill(c, SIGKILL);
   ASSERT_TRUE(signalled) << "compare ended before DP-SLAM's child ran: " << r.err;
   ASSERT_FALSE(r.timed_out) << r.err;

@@ -1,6 +1,7 @@
 #include "app/RawlogReader.h"
 #include "app/Config.h"
 #include "app/FileUtil.h"
+#include "tests/app/OwnWords.h"
 
 #include <mrpt/io/CFileGZOutputStream.h>
 #include <mrpt/io/CFileOutputStream.h>
@@ -308,14 +309,7 @@ TEST_F(RawlogTest, ReadErrorsNameTheFileEntryAndByteInOwnWordsNotMrpts) {
     } catch (const UserError& e) {
       m = e.what();
     }
-    EXPECT_EQ(m.rfind(p + ": ", 0), 0u) << m;
-    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
-    for (const auto& part : parts) EXPECT_NE(m.find(part), std::string::npos) << m;
-    for (const char* mrpt :
-         {"bug in", "deserialization method", "xception", "Original", "Call stack", "backtrace",
-          "streaming header", "registered", "EOF", "Cannot read", "Assert",
-          "Message:", "Location:", ".cpp", "CArchive", "====", "end-flag"})
-      EXPECT_EQ(m.find(mrpt), std::string::npos) << "MRPT's wording '" << mrpt << "': " << m;
+    dpslam::test::expectOwnOneLineError(m, p, parts);
   };
   // Cut inside the scan.
   check("cut.rawlog", good.substr(0, (first + two) / 2), {at1, "truncated rawlog"});

@@ -2,6 +2,7 @@
 
 #include "app/Config.h"
 #include "app/FileUtil.h"
+#include "tests/app/OwnWords.h"
 #include "tests/app/TestFiles.h"
 
 #include <mrpt/io/CFileGZOutputStream.h>
@@ -160,14 +161,7 @@ TEST(World, UnreadableGridmapsAreOneLineErrorsInOwnWords) {
     } catch (const UserError& e) {
       m = e.what();
     }
-    EXPECT_EQ(m.rfind(p + ": ", 0), 0u) << m;
-    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
-    for (const auto& part : parts) EXPECT_NE(m.find(part), std::string::npos) << m;
-    for (const char* mrpt :
-         {"bug in", "deserialization method", "xception", "Original", "Call stack", "backtrace",
-          "streaming header", "registered", "EOF", "Cannot read", "Assert",
-          "Message:", "Location:", ".cpp", "CArchive", "====", "end-flag"})
-      EXPECT_EQ(m.find(mrpt), std::string::npos) << "MRPT's wording '" << mrpt << "': " << m;
+    dpslam::test::expectOwnOneLineError(m, p, parts);
   };
   const std::string half = good.substr(0, good.size() / 2);
   const std::string garbage = "this is not a gridmap, only some text\n" + std::string(200, 'x');
