@@ -186,11 +186,7 @@ CompareSetup loadCompareSetup(const std::string& config_path,
 
 Log readCompareLog(const CompareSetup& c, RunSettings& run) {
   run = c.run;
-  LogReadOptions ro;
-  ro.max_steps = c.run.max_steps;
-  ro.laser_max_range_m = c.run.laser_max_range_m;
-  ro.sonar_max_range_m = c.run.sonar_max_range_m;
-  Log log = readLog(c.run.log_path, c.run.format, ro);
+  Log log = readLog(c.run.log_path, c.run.format, logReadOptions(c.run));
   applyVirtualSonar(run, log);
   resolveSensor(run, log);
   return log;

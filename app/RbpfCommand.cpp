@@ -247,14 +247,9 @@ int rbpfCommand(const Args& args) {
                                   s.mrpt_key_names);
   opts.verbosity_level = mrpt::system::LVL_ERROR;  // MRPT's INFO lines would flood stderr
 
-  LogReadOptions ro;
-  ro.max_memory_mb = s.run.limits.max_memory_mb;
-  ro.max_steps = s.run.max_steps;
-  ro.laser_max_range_m = s.run.laser_max_range_m;
-  ro.sonar_max_range_m = s.run.sonar_max_range_m;
   if (!a.log.empty()) s.run.log_given_by = "--log";
   requireLogFile(s.run);
-  Log log = readLog(s.run.log_path, s.run.format, ro);
+  Log log = readLog(s.run.log_path, s.run.format, logReadOptions(s.run));
   applyVirtualSonar(s.run, log);
   resolveSensor(s.run, log);
   ensureDirectory(s.run.out_dir);

@@ -284,13 +284,8 @@ int runCommand(const Args& args) {
   RunSettings& s = setup.settings;
   if (!a.out.empty()) s.out_dir = a.out;
 
-  LogReadOptions ro;
-  ro.max_steps = s.max_steps;
-  ro.laser_max_range_m = s.laser_max_range_m;
-  ro.sonar_max_range_m = s.sonar_max_range_m;
-  ro.max_memory_mb = s.limits.max_memory_mb;
   requireLogFile(s);  // an error naming the config key, not only the path
-  Log log = readLog(s.log_path, s.format, ro);
+  Log log = readLog(s.log_path, s.format, logReadOptions(s));
   applyVirtualSonar(s, log);          // [input] virtual_sonar: sonar readings from the laser
   resolveSensor(s, log);              // "auto" -> sonar or laser; checks the log has that data
   checkOdometryJumps(log, s.limits);  // on the wheel odometry, before any scan matching

@@ -106,6 +106,15 @@ SensorSettings loadSensorSettings(Config& cfg, const std::string& sec, SensorMod
   return o;
 }
 
+LogReadOptions logReadOptions(const RunSettings& s) {
+  LogReadOptions ro;
+  ro.max_steps = s.max_steps;
+  ro.laser_max_range_m = s.laser_max_range_m;
+  ro.sonar_max_range_m = s.sonar_max_range_m;
+  ro.max_memory_mb = s.limits.max_memory_mb;
+  return ro;
+}
+
 void loadInputSettings(Config& cfg, const std::string& config_path, RunSettings& s) {
   s.log_path = relativeTo(config_path, cfg.requireString("input", "log"));
   s.log_given_by = cfg.where("input", "log");

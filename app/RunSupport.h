@@ -4,6 +4,7 @@
 
 #include "app/Config.h"
 #include "app/Log.h"
+#include "app/LogReader.h"
 #include "app/MapWriters.h"
 #include "app/RunLimits.h"
 #include "app/ScanMatching.h"
@@ -101,6 +102,10 @@ struct RunSettings {
 /// Reads one sensor section for `model`, every key defaulting to `defaults`.
 SensorSettings loadSensorSettings(Config& cfg, const std::string& section, SensorModelKind model,
                                   const SensorSettings& defaults);
+
+/// How to read the log of `s`: its [input] step count and range overrides, and the memory
+/// limit of its [limits], for every command that reads it.
+LogReadOptions logReadOptions(const RunSettings& s);
 
 /// Reads only [input] into `s` (relative log paths are relative to the config's folder).
 void loadInputSettings(Config& cfg, const std::string& config_path, RunSettings& s);
