@@ -161,14 +161,6 @@ std::string nowIso() {
   return b;
 }
 
-double num(const Json& j, const char* k) {
-  const Json* v = j.find(k);
-  return v && (v->type() == Json::Type::Int || v->type() == Json::Type::UInt ||
-               v->type() == Json::Type::Double)
-             ? v->asDouble()
-             : std::nan("");
-}
-
 // ---- one run ----------------------------------------------------------------------------
 
 /// The status in a run folder's result.json, or "" if there is none readable.
@@ -230,12 +222,12 @@ ResultRow doRun(const Experiment& e, const BatchRun& run, const std::string& out
     const Json* done = s.find("completed");
     if (!done || done->type() != Json::Type::Bool || !done->asBool())
       throw UserError(sp + " does not say completed");
-    row.values["filter_wall_s"] = num(s, "wall_time_s");
-    row.values["time_per_step_s"] = num(s, "time_per_step_s");
-    row.values["peak_vmhwm_mb"] = num(s, "peak_rss_mb");
-    row.values["steps"] = num(s, "steps");
-    row.values["particles"] = num(s, "particles");
-    row.values["resolution_m"] = num(s, "resolution_m");
+    row.values["filter_wall_s"] = s.numberAt("wall_time_s");
+    row.values["time_per_step_s"] = s.numberAt("time_per_step_s");
+    row.values["peak_vmhwm_mb"] = s.numberAt("peak_rss_mb");
+    row.values["steps"] = s.numberAt("steps");
+    row.values["particles"] = s.numberAt("particles");
+    row.values["resolution_m"] = s.numberAt("resolution_m");
     const auto traj = readTum((fs::path(run_dir) / "trajectory.tum").string());
     const RunMetrics m = evaluateRun(traj, c.gt, (fs::path(run_dir) / "map.png").string(),
                                      (fs::path(run_dir) / "map.yaml").string());

@@ -26,14 +26,6 @@ std::string num(double v, const char* f = "%.3f") {
   return b;
 }
 
-double summaryNumber(const Json& j, const char* key) {
-  const Json* v = j.find(key);
-  return v && (v->type() == Json::Type::Int || v->type() == Json::Type::UInt ||
-               v->type() == Json::Type::Double)
-             ? v->asDouble()
-             : std::nan("");
-}
-
 std::string summaryString(const Json& j, const char* key) {
   const Json* v = j.find(key);
   return v && v->type() == Json::Type::String ? v->asString() : std::string();
@@ -169,15 +161,14 @@ std::vector<std::vector<std::string>> resultsTable(const CompareResults& in) {
       [](const MethodResult& m) { return num(m.child.wall_s, "%.2f"); }, "");
   add3(
       "filter wall time [s] (in the child, log read excluded)",
-      [](const MethodResult& m) { return num(summaryNumber(m.summary, "wall_time_s"), "%.2f"); },
-      "");
+      [](const MethodResult& m) { return num(m.summary.numberAt("wall_time_s"), "%.2f"); }, "");
   add3(
       "CPU time [s] (rusage user + sys)",
       [](const MethodResult& m) { return num(m.child.cpu_s(), "%.2f"); }, "");
   add3(
       "time per step [ms]",
       [](const MethodResult& m) {
-        return num(1000 * summaryNumber(m.summary, "time_per_step_s"), "%.2f");
+        return num(1000 * m.summary.numberAt("time_per_step_s"), "%.2f");
       },
       "");
   add3(
@@ -188,23 +179,21 @@ std::vector<std::vector<std::string>> resultsTable(const CompareResults& in) {
       [](const MethodResult& m) { return num(m.rssAboveIdleMb(), "%.1f"); }, "");
   add3(
       "peak resident memory [MiB] (child's VmHWM)",
-      [](const MethodResult& m) { return num(summaryNumber(m.summary, "peak_rss_mb"), "%.1f"); },
-      "");
+      [](const MethodResult& m) { return num(m.summary.numberAt("peak_rss_mb"), "%.1f"); }, "");
   add3(
       "particles",
-      [](const MethodResult& m) { return num(summaryNumber(m.summary, "particles"), "%.0f"); }, "");
+      [](const MethodResult& m) { return num(m.summary.numberAt("particles"), "%.0f"); }, "");
   add3(
       "map resolution [m]",
-      [](const MethodResult& m) { return num(summaryNumber(m.summary, "resolution_m"), "%.4g"); },
-      "");
+      [](const MethodResult& m) { return num(m.summary.numberAt("resolution_m"), "%.4g"); }, "");
   add3(
-      "steps", [](const MethodResult& m) { return num(summaryNumber(m.summary, "steps"), "%.0f"); },
+      "steps", [](const MethodResult& m) { return num(m.summary.numberAt("steps"), "%.0f"); },
       std::to_string(log.steps.size()));
   t.push_back({"model",
                summaryString(d.summary, "sensor_model") + " sensor model, " +
-                   num(summaryNumber(d.summary, "filter_steps"), "%.0f") + " filter updates",
+                   num(d.summary.numberAt("filter_steps"), "%.0f") + " filter updates",
                summaryString(r.summary, "pf_algorithm") + ", " +
-                   num(summaryNumber(r.summary, "filter_updates"), "%.0f") + " filter updates",
+                   num(r.summary.numberAt("filter_updates"), "%.0f") + " filter updates",
                "dead reckoning"});
   return t;
 }

@@ -34,6 +34,13 @@ Json& Json::set(const std::string& key, Json value) {
   return *this;
 }
 
+double Json::numberAt(const std::string& key) const {
+  const Json* v = find(key);
+  return v && (v->type() == Type::Int || v->type() == Type::UInt || v->type() == Type::Double)
+             ? v->asDouble()
+             : std::nan("");
+}
+
 Json& Json::push(Json value) {
   if (type_ == Type::Null) type_ = Type::Array;
   if (type_ != Type::Array) throw std::logic_error("Json::push on a value that is not an array");

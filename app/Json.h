@@ -58,6 +58,8 @@ class Json {
   Json& operator[](const std::string& key);
   /// Object: the value under `key`, or nullptr.
   const Json* find(const std::string& key) const;
+  /// The number at `key` of an object, NaN if there is none or it is not a number.
+  double numberAt(const std::string& key) const;
   /// Object keys, and the values of an object or the items of an array, in order.
   const std::vector<std::string>& keys() const { return keys_; }
   const std::vector<Json>& values() const { return items_; }

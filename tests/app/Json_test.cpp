@@ -89,5 +89,16 @@ TEST(Json, TypeMisuseThrows) {
   EXPECT_TRUE(n.isArray());
 }
 
+TEST(Json, NumberAtReadsOnlyNumbers) {
+  Json j = Json::object();
+  j.set("i", -3).set("u", std::size_t{7}).set("d", 0.25).set("s", "1").set("b", true);
+  EXPECT_EQ(j.numberAt("i"), -3.0);
+  EXPECT_EQ(j.numberAt("u"), 7.0);
+  EXPECT_EQ(j.numberAt("d"), 0.25);
+  EXPECT_TRUE(std::isnan(j.numberAt("s")));
+  EXPECT_TRUE(std::isnan(j.numberAt("b")));
+  EXPECT_TRUE(std::isnan(j.numberAt("missing")));
+}
+
 }  // namespace
 }  // namespace dpslam

@@ -37,10 +37,13 @@ struct Result {
   std::string err;
 };
 
-Result run(const std::string& args, const fs::path& dir) {
+/// `dpslam COMMAND ARGS` with its progress display off (`progress_key`), stderr to
+/// dir/stderr.txt.
+Result command(const char* name, const char* progress_key, const std::string& args,
+               const fs::path& dir) {
   const fs::path err = dir / "stderr.txt";
-  const std::string cmd =
-      std::string(DPSLAM_BINARY) + " run " + args + " --set output.progress=off 2> " + err.string();
+  const std::string cmd = std::string(DPSLAM_BINARY) + " " + name + " " + args + " --set " +
+                          progress_key + "=off 2> " + err.string();
   const int status = std::system(cmd.c_str());
   Result r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -48,16 +51,13 @@ Result run(const std::string& args, const fs::path& dir) {
   return r;
 }
 
-/// `dpslam rbpf ARGS` (MRPT's RBPF), stderr to dir/stderr.txt.
+Result run(const std::string& args, const fs::path& dir) {
+  return command("run", "output.progress", args, dir);
+}
+
+/// `dpslam rbpf ARGS` (MRPT's RBPF).
 Result rbpf(const std::string& args, const fs::path& dir) {
-  const fs::path err = dir / "stderr.txt";
-  const std::string cmd =
-      std::string(DPSLAM_BINARY) + " rbpf " + args + " --set rbpf.progress=off 2> " + err.string();
-  const int status = std::system(cmd.c_str());
-  Result r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.err = dpslam::test::slurp(err);
-  return r;
+  return command("rbpf", "rbpf.progress", args, dir);
 }
 
 mrpt::maps::CSimpleMap loadSimplemap(const fs::path& p) {
