@@ -23,6 +23,8 @@
 #include "app/TrajectoryIO.h"
 #include "app/UpdateSteps.h"
 #include "dpmap/ParticleFilter.h"
+#include "models/OdometryErrorModel.h"
+#include "models/PathLoopClosure.h"
 #include "models/SensorModels.h"
 
 #include <algorithm>
@@ -71,6 +73,26 @@ Config sections: [input] [filter] [motion] [sensor] [output] [limits], and for
 [filter] mode = hierarchical [hierarchy] [high_sensor]; see config/default.ini, which
 documents every key. Relative paths in [input] are relative to the config file's folder.
 )";
+
+std::vector<dpmap::Pose2> posesOf(const std::vector<StampedPose>& path) {
+  std::vector<dpmap::Pose2> poses;
+  poses.reserve(path.size());
+  for (const StampedPose& p : path) poses.push_back(p.pose);
+  return poses;
+}
+
+/// Each step's readings with an echo, as points in the robot frame.
+std::vector<std::vector<Eigen::Vector2f>> scanPoints(const Log& log, const RunSettings& s) {
+  std::vector<std::vector<Eigen::Vector2f>> points(log.steps.size());
+  RunCounters unused;
+  for (std::size_t t = 0; t < log.steps.size(); ++t)
+    for (const models::RangeBeam& b : toScan(log.steps[t], s, unused).beams)
+      if (!b.no_return) {
+        const dpmap::Pose2 end = b.origin.compose({b.range_m, 0, 0});
+        points[t].emplace_back(static_cast<float>(end.x_m), static_cast<float>(end.y_m));
+      }
+  return points;
+}
 
 /// A sensor model kept inside the map bounds (app/RunLimits.h), owning the model it wraps.
 template <class Cell>
@@ -326,32 +348,37 @@ int runCommand(const Args& args) {
     StreamingOutputFile stats((fs::path(s.out_dir) / "stats.csv").string());
     StopSignals::removeOnAbort(stats.tempPath());
     // One run of the filter over `pass_log`, its stats rows to `write_stats`.
-    const auto runPass = [&](const Log& pass_log, Progress& pass_progress,
-                             const std::function<void(const std::string&)>& write_stats) {
+    const auto runPassWith = [&](const RunSettings& ps, const dpmap::MotionModel& motion,
+                                 const Log& pass_log, Progress& pass_progress,
+                                 const std::function<void(const std::string&)>& write_stats) {
       RunOutput out;
-      if (s.sensor_model == SensorModelKind::kThesisBinary) {
+      if (ps.sensor_model == SensorModelKind::kThesisBinary) {
         out = runMode<dpmap::BinaryCell>(
-            s, pass_log, *setup.motion,
+            ps, pass_log, motion,
             [&](const models::RangeScanData& scan,
                 bool high) -> std::unique_ptr<dpmap::SensorModel<dpmap::BinaryCell>> {
               return std::make_unique<models::ThesisBinarySonarModel>(
-                  high ? s.high_sensor_opts.thesis : s.sensor_opts.thesis, scan);
+                  high ? ps.high_sensor_opts.thesis : ps.sensor_opts.thesis, scan);
             },
             bounds, pass_progress, write_stats);
       } else {
         out = runMode<dpmap::PenetrationCell>(
-            s, pass_log, *setup.motion,
+            ps, pass_log, motion,
             [&](const models::RangeScanData& scan,
                 bool high) -> std::unique_ptr<dpmap::SensorModel<dpmap::PenetrationCell>> {
-              if (s.sensor_model == SensorModelKind::kSonarCone)
+              if (ps.sensor_model == SensorModelKind::kSonarCone)
                 return std::make_unique<models::SonarConeModel>(
-                    high ? s.high_sensor_opts.cone : s.sensor_opts.cone, scan);
+                    high ? ps.high_sensor_opts.cone : ps.sensor_opts.cone, scan);
               return std::make_unique<models::PenetrationModel>(
-                  high ? s.high_sensor_opts.penetration : s.sensor_opts.penetration, scan);
+                  high ? ps.high_sensor_opts.penetration : ps.sensor_opts.penetration, scan);
             },
             bounds, pass_progress, write_stats);
       }
       return out;
+    };
+    const auto runPass = [&](const Log& pass_log, Progress& pass_progress,
+                             const std::function<void(const std::string&)>& write_stats) {
+      return runPassWith(s, *setup.motion, pass_log, pass_progress, write_stats);
     };
     // [filter] calibration_passes: the runs before the last fit the odometry's systematic
     // errors to their paths; the last runs on the odometry corrected by the fit.
@@ -374,6 +401,46 @@ int runCommand(const Args& args) {
     if (!stopped) {
       r = runPass(run_log, progress, [&](const std::string& text) { stats.write(text); });
       ++passes_run;
+    }
+    // [loop_closure]: the path straightened by its matched multiscans, and the map written
+    // again along it.
+    if (!stopped && s.loop_closure && r.steps_done == run_log.steps.size()) {
+      const models::PathLoopClosureResult closed =
+          models::closeLoops(posesOf(r.smoothed), scanPoints(run_log, s), s.loop_closure_opts);
+      Json lc = Json::object();
+      lc.set("keyframes", closed.keyframes);
+      lc.set("matches_tried", closed.matches_tried);
+      lc.set("closures_accepted", closed.closures_accepted);
+      lc.set("closures_dropped", closed.closures_dropped);
+      if (closed.closures_accepted > closed.closures_dropped) {
+        setOdometryPoses(run_log, closed.poses);
+        Progress map_progress(run_log.steps.size(), s.progress);
+        const bool along_path = s.loop_closure_map == "path";
+        RunSettings ms = s;
+        if (along_path) {
+          ms.filter.particles = 1;
+          ms.filter.proposals_per_particle = 1;
+          ms.filter.prescore_keep = 0;
+          ms.mode = "flat";
+        }
+        models::OdometryErrorOptions exact;
+        exact.rot_sigma_rad_per_rad = exact.trans_sigma_m_per_m = exact.drift_sigma_rad_per_m = 0;
+        const models::OdometryErrorModel exact_motion(exact);
+        RunOutput mapped = runPassWith(
+            ms, along_path ? static_cast<const dpmap::MotionModel&>(exact_motion) : *setup.motion,
+            run_log, map_progress, [](const std::string&) {});
+        if (mapped.steps_done == run_log.steps.size()) {
+          if (along_path) {
+            mapped.filtered = std::move(r.filtered);
+            mapped.counters = r.counters;
+            mapped.summary = std::move(r.summary);
+          }
+          mapped.wall_s += r.wall_s;
+          mapped.cpu_s += r.cpu_s;
+          r = std::move(mapped);
+        }
+      }
+      r.summary.set("loop_closure", lc);
     }
     setOdometryPoses(run_log, raw_odometry);  // the outputs show the odometry as read
     Json calibration = Json::object();

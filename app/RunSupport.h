@@ -12,6 +12,7 @@
 #include "app/VirtualSonar.h"
 #include "dpmap/DPMap.h"
 #include "dpmap/ParticleFilter.h"
+#include "models/PathLoopClosure.h"
 #include "models/SensorModels.h"
 #include "models/SonarConeModel.h"
 
@@ -79,6 +80,11 @@ struct RunSettings {
   /// [filter] calibration_passes: runs over the log, each after the first on the odometry
   /// corrected by the systematic errors fitted to the previous run's path (1 = no fit)
   std::size_t calibration_passes = 1;
+  /// [loop_closure]: the filter's path straightened by a pose graph over matched multiscans
+  /// (models/PathLoopClosure.h), then the map written along it
+  bool loop_closure = false;
+  std::string loop_closure_map = "path";  ///< path: one map along the corrected path | filter
+  models::PathLoopClosureOptions loop_closure_opts;
   // [sensor]
   SensorModelKind sensor_model = SensorModelKind::kPenetration;
   SensorSettings sensor_opts;
