@@ -3,8 +3,7 @@
 #include "app/Config.h"
 #include "app/FileUtil.h"
 #include "app/MrptRead.h"
-#include "app/RunLimits.h"
-#include "app/Sandbox.h"
+#include "app/MrptSandbox.h"
 
 #include <mrpt/obs/CActionCollection.h>
 #include <mrpt/obs/CActionRobotMovement2D.h>
@@ -18,7 +17,6 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <filesystem>
 #include <functional>
 #include <sstream>
 #include <vector>
@@ -271,51 +269,26 @@ class RawlogParser {
   bool last_obs_was_range_ = false;
 };
 
-/// The sandbox of rawlog reading: a child that reads a file as readRawlog would, under a memory
-/// budget of 16 MB plus 16 times the file's decompressed size (a real object never needs much
-/// more memory than its bytes), at most the request's limit.
+/// The sandbox of rawlog reading: a child that reads a file as readRawlog would, under the
+/// memory budget of an MRPT read (MrptSandbox.h), at most the request's limit.
 Sandbox& rawlogSandbox() {
-  static Sandbox sandbox([](const std::string& request,
-                            const std::function<void(uint64_t)>& report) {
-    // request: "max_steps laser_max sonar_max max_memory_mb\npath"
-    LogReadOptions o;
-    std::istringstream in(request);
-    in >> o.max_steps >> o.laser_max_range_m >> o.sonar_max_range_m >> o.max_memory_mb;
-    std::string path;
-    in.get();
-    std::getline(in, path);
-    o.isolate_rawlog = false;
-    // The run's own memory limit caps the budget, but never below the 16 MB any small
-    // rawlog may need (more so under AddressSanitizer, whose allocator maps in large
-    // chunks): a limit lower than that is the run's to report, with its key, at step 0,
-    // not this reader's as a corrupt file.
-    const double limit_mb = o.max_memory_mb > 0 ? o.max_memory_mb : 0.8 * machineMemoryMb();
-    // The data's size: a plain file's from the file system; a gzipped one's counted, but only
-    // up to where the budget reaches the limit (a small gzip can hold terabytes of zeros, and
-    // reading them all, before the parser finds the first bad object, took minutes).
-    const double cap_bytes = std::max(0.0, (limit_mb - 16.0) / 16.0) * 1048576.0 + 1.0;
-    double bytes = 0;
-    try {
-      InputFile f(path);
-      f.peek(1);
-      if (!f.compressed()) {
-        bytes = static_cast<double>(std::filesystem::file_size(path));
-      } else {
-        std::vector<char> buf(1 << 16);
-        while (bytes < cap_bytes)
-          if (const std::size_t n = f.read(buf.data(), buf.size()))
-            bytes += static_cast<double>(n);
-          else
-            break;
-      }
-    } catch (const std::exception&) {
-      // A broken file: the parser below reports it, with the entry.
-    }
-    limitAddressSpaceGrowth(std::min(std::max(limit_mb, 16.0), 16.0 + 16.0 * bytes / 1048576.0));
-    RawlogParser p(path, o);
-    p.on_entry = report;
-    p.run();
-  });
+  static Sandbox sandbox(
+      [](const std::string& request, const std::function<void(uint64_t)>& report) {
+        // request: "max_steps laser_max sonar_max max_memory_mb\npath"
+        LogReadOptions o;
+        std::istringstream in(request);
+        in >> o.max_steps >> o.laser_max_range_m >> o.sonar_max_range_m >> o.max_memory_mb;
+        std::string path;
+        in.get();
+        std::getline(in, path);
+        o.isolate_rawlog = false;
+        // The run's own memory limit caps the budget; one lower than any small rawlog needs is
+        // the run's to report, with its key, at step 0.
+        limitMemoryToReadMrptFile(path, o.max_memory_mb);
+        RawlogParser p(path, o);
+        p.on_entry = report;
+        p.run();
+      });
   return sandbox;
 }
 
@@ -325,34 +298,13 @@ Log readRawlog(const std::string& path, const LogReadOptions& options) {
   if (options.isolate_rawlog) {
     // First read the file in the sandbox (see Sandbox.h): if MRPT's deserialiser blows up on
     // it, only the child dies.
-    std::error_code ec;
-    const double file_mb = static_cast<double>(std::filesystem::file_size(path, ec)) / 1048576.0;
-    const double timeout_s = 120.0 + (ec ? 0.0 : 30.0 * file_mb);
+    const double timeout_s = mrptReadTimeoutS(path);
     char head[160];
     std::snprintf(head, sizeof head, "%zu %.17g %.17g %.17g\n", options.max_steps,
                   options.laser_max_range_m, options.sonar_max_range_m, options.max_memory_mb);
     const SandboxOutcome r = rawlogSandbox().run(head + path, 0, timeout_s);
-    const std::string at = path + ": entry " + std::to_string(r.progress) + ": ";
-    switch (r.kind) {
-      case SandboxOutcome::Kind::kOk:
-      case SandboxOutcome::Kind::kUnavailable:
-        break;
-      case SandboxOutcome::Kind::kError:
-        if (r.message == "out of memory")
-          throw UserError(at +
-                          "cannot deserialise: an object claims more memory than its data "
-                          "could need (a corrupt length field?)");
-        throw UserError(r.message);
-      case SandboxOutcome::Kind::kCrashed:
-        throw UserError(at + "cannot deserialise: MRPT's deserialiser " +
-                        (r.signal ? "crashed (" + signalName(r.signal) + ")"
-                                  : "failed (exit code " + std::to_string(r.exit_code) + ")") +
-                        " on this object: the rawlog is corrupt, or an object needs more "
-                        "memory than allowed");
-      case SandboxOutcome::Kind::kTimedOut:
-        throw UserError(at + "reading the rawlog did not finish within " +
-                        std::to_string(static_cast<long>(timeout_s)) + " s");
-    }
+    throwIfMrptReadFailed(r, path + ": entry " + std::to_string(r.progress) + ": ", "rawlog",
+                          timeout_s);
   }
   return RawlogParser(path, options).run();
 }

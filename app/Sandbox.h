@@ -3,11 +3,12 @@
 ///
 /// MRPT's deserialiser trusts the lengths it reads: a corrupt rawlog can make it allocate
 /// gigabytes (a string or vector length field of 2^32), write through the null pointer its
-/// aligned allocator returns when memory runs out, or crash otherwise. The rawlog reader first
-/// reads the file in a Sandbox: a forked child whose address space may grow only by a budget
-/// per request, so that such an input ends as a clear error instead of an out-of-memory kill or
-/// a crash. The child serves requests until it dies (then the next request starts a new one),
-/// so a program reading many files (or a fuzzer) forks rarely.
+/// aligned allocator returns when memory runs out, or crash otherwise. The rawlog and gridmap
+/// readers first read the file in a Sandbox (MrptSandbox.h): a forked child whose address
+/// space may grow only by a budget per request, so that such an input ends as a clear error
+/// instead of an out-of-memory kill or a crash. The child serves requests until it dies (then
+/// the next request starts a new one), so a program reading many files (or a fuzzer) forks
+/// rarely.
 
 #include <sys/types.h>
 #include <cstdint>

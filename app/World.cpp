@@ -1,8 +1,7 @@
 #include "app/World.h"
 
-#include "app/FileUtil.h"
+#include "app/GridmapReader.h"
 #include "app/GzOutput.h"
-#include "app/MrptRead.h"
 #include "models/WorldGenerator.h"
 
 #include <mrpt/maps/COccupancyGridMap2D.h>
@@ -62,26 +61,7 @@ models::OccupancyWorld loadWorldPng(const std::string& path, double resolution_m
 
 models::OccupancyWorld loadWorldGridmap(const std::string& path, double occupied_below_free_prob) {
   requireFile(path);
-  InputFile in(path);  // gzip or plain; a corrupt or truncated gzip stream is an error
-  InputFileStream stream(in);
-  auto archive = mrpt::serialization::archiveFrom(stream);
-  if (in.atEnd()) throw UserError(path + ": the file is empty (not an MRPT gridmap)");
-  mrpt::serialization::CSerializable::Ptr obj;
-  try {
-    obj = archive.ReadObject();
-  } catch (const std::exception& e) {
-    if (!stream.error().empty()) throw UserError(stream.error());
-    const bool eof =
-        dynamic_cast<const mrpt::serialization::CExceptionEOF*>(&e) != nullptr || in.atEnd();
-    // MRPT's text is not shown: it names MRPT's internals, not what is wrong with the file.
-    throw UserError(path + ": cannot deserialise the gridmap at byte 0: " +
-                    classifyMrptReadError(e, eof).describe("gridmap"));
-  }
-  if (!obj) throw UserError(path + ": holds a null MRPT object, not a gridmap");
-  const auto map = std::dynamic_pointer_cast<mrpt::maps::COccupancyGridMap2D>(obj);
-  if (!map)
-    throw UserError(path + ": holds an MRPT " + obj->GetRuntimeClass()->className +
-                    ", not a gridmap (mrpt::maps::COccupancyGridMap2D)");
+  const auto map = readGridmap(path);
   const mrpt::maps::COccupancyGridMap2D& grid = *map;
   const int nx = static_cast<int>(grid.getSizeX()), ny = static_cast<int>(grid.getSizeY());
   if (nx <= 0 || ny <= 0) throw UserError(path + ": the gridmap is empty");

@@ -45,7 +45,8 @@ WorldAndRoute loadWorldAndRoute(Config& cfg, const std::string& section);
 /// PNG of `path`, row 0 = the top (largest y), pixel (col, row) -> cell (col, height-1-row).
 models::OccupancyWorld loadWorldPng(const std::string& path, double resolution_m, double origin_x_m,
                                     double origin_y_m, int occupied_below);
-/// MRPT gridmap (plain or gzip-compressed serialization of a COccupancyGridMap2D).
+/// MRPT gridmap (plain or gzip-compressed serialization of a COccupancyGridMap2D), read by
+/// readGridmap (GridmapReader.h): a header claiming a huge grid is an error, not an allocation.
 models::OccupancyWorld loadWorldGridmap(const std::string& path, double occupied_below_free_prob);
 
 /// PNG bytes of the world, the same layout loadWorldPng reads: occupied 0 (black), free 255.

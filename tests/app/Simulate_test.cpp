@@ -8,12 +8,15 @@
 #include <mrpt/obs/CSensoryFrame.h>
 
 #include "dpmap/Types.h"
+#include "tests/app/BoundedRun.h"
+#include "tests/app/HostileGridmap.h"
 #include "tests/app/TestFiles.h"
 
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
 #include <unistd.h>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -197,6 +200,30 @@ TEST(Simulate, BadInputIsAOneLineErrorAndLeavesNoOutputs) {
   const std::string through = config("", "", "4.3 2.45, 0.75 2.45, 0.75 1.5, 4.3 1.5");
   expectCleanFailure("unreachable", through, "not reached");
   expectCleanFailure("collision", through + "[navigation]\nreactive = false\n", "collided");
+}
+
+TEST(Simulate, GridmapClaimingAHugeGridIsAOneLineErrorWithinBounds) {
+  // A 300-byte gridmap whose header claims 65535 x 65535 cells (4 GB, which MRPT allocates
+  // before reading a cell): refused on one line naming the file, without the memory, quickly.
+  const fs::path d = tempDir("huge_gridmap");
+  const std::string huge = dpslam::test::gridmapClaimingCells(d / "huge.gridmap", 65535);
+  ASSERT_FALSE(huge.empty()) << "the gridmap header is not where MRPT 2 puts it";
+  const fs::path ini = d / "sim.ini";
+  std::ofstream(ini) << config("[world]\ntype = gridmap\nfile = " + huge + "\n");
+  const double timeout_s = 120;  // a refusal takes well under a second: this catches a hang
+  const auto r =
+      dpslam::test::runBounded({"simulate", ini.string(), "--out", (d / "out").string()}, d,
+                               timeout_s, rlim_t{8} << 30, std::chrono::milliseconds(20));
+  ASSERT_FALSE(r.timed_out) << "still running after " << timeout_s << " s: " << r.err;
+  EXPECT_TRUE(r.exited) << "killed by signal " << r.code << ": " << r.err;
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_EQ(r.lines(), 1) << r.err;
+  // How the sandbox's child fails depends on the allocator: with the standard operator new,
+  // std::bad_alloc ("claims more memory", World_test); with mimalloc's, an abort ("crashed").
+  EXPECT_NE(r.err.find(huge + ": cannot deserialise"), std::string::npos) << r.err;
+  EXPECT_LT(r.max_resident_kb, 768L << 10) << r.err;
+  EXPECT_EQ(filesIn(d / "out"), 0u);
+  fs::remove_all(d);
 }
 
 // The sonar model's newer options (specular, multipath, outliers) are off by default and

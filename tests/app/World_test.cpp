@@ -2,6 +2,8 @@
 
 #include "app/Config.h"
 #include "app/FileUtil.h"
+#include "app/ProcStatus.h"
+#include "tests/app/HostileGridmap.h"
 #include "tests/app/OwnWords.h"
 #include "tests/app/TestFiles.h"
 
@@ -12,6 +14,7 @@
 #include <gtest/gtest.h>
 
 #include <unistd.h>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -183,5 +186,33 @@ TEST(World, UnreadableGridmapsAreOneLineErrorsInOwnWords) {
   // The good file still reads.
   EXPECT_EQ(dpslam::loadWorldGridmap(write("good.gridmap", good), 0.5).occupiedCount(),
             sample().occupiedCount());
+  fs::remove_all(d);
+}
+
+TEST(World, GridmapClaimingAHugeGridIsAnErrorWithoutTheMemory) {
+  // MRPT sizes the grid from the header and fills it before it reads a cell: 65535 x 65535
+  // cells in a file of 300 bytes took 4 GB and 5 s in-process (an out-of-memory kill on a
+  // smaller machine). The sandbox's budget follows the file's size, so only its child fails.
+  const fs::path d = tempDir("huge_gridmap");
+  const std::string huge = dpslam::test::gridmapClaimingCells(d / "huge.gridmap", 65535);
+  ASSERT_FALSE(huge.empty()) << "the gridmap header is not where MRPT 2 puts it";
+  const double before = dpslam::peakResidentMegabytes();
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string m;
+  try {
+    dpslam::loadWorldGridmap(huge, 0.5);
+    ADD_FAILURE() << "no error";
+  } catch (const UserError& e) {
+    m = e.what();
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  dpslam::test::expectOwnOneLineError(m, huge, {"claims more memory than its data could need"});
+  EXPECT_LT(dpslam::peakResidentMegabytes() - before, 500.0);
+  EXPECT_LT(seconds, 60.0) << "a hang";
+  // A gridmap of the same few cells that says so still reads.
+  EXPECT_EQ(
+      dpslam::loadWorldGridmap(dpslam::test::gridmapClaimingCells(d / "ok.gridmap", 10), 0.5).width,
+      10);
   fs::remove_all(d);
 }
