@@ -94,6 +94,26 @@ std::vector<std::vector<Eigen::Vector2f>> scanPoints(const Log& log, const RunSe
   return points;
 }
 
+/// `s` with one particle and one proposal in flat mode: the map written along a given path.
+RunSettings singleParticle(const RunSettings& s) {
+  RunSettings one = s;
+  one.filter.particles = 1;
+  one.filter.proposals_per_particle = 1;
+  one.filter.prescore_keep = 0;
+  one.mode = "flat";
+  return one;
+}
+
+Json loopClosureSummary(const models::PathLoopClosureResult& closed) {
+  Json lc = Json::object();
+  lc.set("keyframes", closed.keyframes);
+  lc.set("matches_tried", closed.matches_tried);
+  lc.set("closures_accepted", closed.closures_accepted);
+  lc.set("closures_dropped", closed.closures_dropped);
+  lc.set("applied", closed.closures_accepted > closed.closures_dropped);
+  return lc;
+}
+
 /// A sensor model kept inside the map bounds (app/RunLimits.h), owning the model it wraps.
 template <class Cell>
 class OwnedBoundedModel final : public dpmap::SensorModel<Cell> {
@@ -403,44 +423,25 @@ int runCommand(const Args& args) {
       ++passes_run;
     }
     // [loop_closure]: the path straightened by its matched multiscans, and the map written
-    // again along it.
+    // again along it by one particle that follows it exactly.
     if (!stopped && s.loop_closure && r.steps_done == run_log.steps.size()) {
       const models::PathLoopClosureResult closed =
           models::closeLoops(posesOf(r.smoothed), scanPoints(run_log, s), s.loop_closure_opts);
-      Json lc = Json::object();
-      lc.set("keyframes", closed.keyframes);
-      lc.set("matches_tried", closed.matches_tried);
-      lc.set("closures_accepted", closed.closures_accepted);
-      lc.set("closures_dropped", closed.closures_dropped);
       if (closed.closures_accepted > closed.closures_dropped) {
         setOdometryPoses(run_log, closed.poses);
         Progress map_progress(run_log.steps.size(), s.progress);
-        const bool along_path = s.loop_closure_map == "path";
-        RunSettings ms = s;
-        if (along_path) {
-          ms.filter.particles = 1;
-          ms.filter.proposals_per_particle = 1;
-          ms.filter.prescore_keep = 0;
-          ms.mode = "flat";
-        }
-        models::OdometryErrorOptions exact;
-        exact.rot_sigma_rad_per_rad = exact.trans_sigma_m_per_m = exact.drift_sigma_rad_per_m = 0;
-        const models::OdometryErrorModel exact_motion(exact);
-        RunOutput mapped = runPassWith(
-            ms, along_path ? static_cast<const dpmap::MotionModel&>(exact_motion) : *setup.motion,
-            run_log, map_progress, [](const std::string&) {});
+        const models::OdometryErrorModel exact(models::OdometryErrorOptions{0, 0, 0, 0, 0, 0});
+        RunOutput mapped =
+            runPassWith(singleParticle(s), exact, run_log, map_progress, [](const std::string&) {});
         if (mapped.steps_done == run_log.steps.size()) {
-          if (along_path) {
-            mapped.filtered = std::move(r.filtered);
-            mapped.counters = r.counters;
-            mapped.summary = std::move(r.summary);
-          }
-          mapped.wall_s += r.wall_s;
-          mapped.cpu_s += r.cpu_s;
-          r = std::move(mapped);
+          r.smoothed = std::move(mapped.smoothed);
+          r.grid = std::move(mapped.grid);
+          r.export_refused = std::move(mapped.export_refused);
+          r.wall_s += mapped.wall_s;
+          r.cpu_s += mapped.cpu_s;
         }
       }
-      r.summary.set("loop_closure", lc);
+      r.summary.set("loop_closure", loopClosureSummary(closed));
     }
     setOdometryPoses(run_log, raw_odometry);  // the outputs show the odometry as read
     Json calibration = Json::object();

@@ -212,16 +212,10 @@ RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
   s.calibration_passes =
       static_cast<std::size_t>(cfg.getInt("filter", "calibration_passes", 1, 1, 10));
   s.loop_closure = cfg.getBool("loop_closure", "enabled", false);
-  s.loop_closure_map = cfg.getChoice("loop_closure", "map", "path", {"path", "filter"});
   s.loop_closure_opts.min_score =
       cfg.getDouble("loop_closure", "min_score", s.loop_closure_opts.min_score, 0.01, 1);
   s.loop_closure_opts.min_margin =
       cfg.getDouble("loop_closure", "min_margin", s.loop_closure_opts.min_margin, 0, 1);
-  s.loop_closure_opts.match_sigma_m =
-      cfg.getDouble("loop_closure", "match_sigma_m", s.loop_closure_opts.match_sigma_m, 0.01, 2);
-  s.loop_closure_opts.multiscan_half_length_m =
-      cfg.getDouble("loop_closure", "multiscan_half_length_m",
-                    s.loop_closure_opts.multiscan_half_length_m, 0.1, 50);
   s.sensor_model = parseSensorModel(cfg.getChoice("sensor", "model", "penetration",
                                                   {"thesis-binary", "penetration", "sonar-cone"}));
   SensorSettings defaults;

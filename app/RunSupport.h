@@ -83,7 +83,6 @@ struct RunSettings {
   /// [loop_closure]: the filter's path straightened by a pose graph over matched multiscans
   /// (models/PathLoopClosure.h), then the map written along it
   bool loop_closure = false;
-  std::string loop_closure_map = "path";  ///< path: one map along the corrected path | filter
   models::PathLoopClosureOptions loop_closure_opts;
   // [sensor]
   SensorModelKind sensor_model = SensorModelKind::kPenetration;

@@ -7,8 +7,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <cstdio>
-#include <cstdlib>
 #include <memory>
 #include <unordered_set>
 #include <utility>
@@ -169,7 +167,7 @@ Match correlativeMatch(const MatchField& field, const Points& query, const Pose2
   }
   // Weighted covariance of the coarse window (a temperature of a few hundredths of the mean
   // match: what a few dozen independent readings would give).
-  static const double kTemperature = std::getenv("LC_T") ? std::atof(std::getenv("LC_T")) : 0.05;
+  constexpr double kTemperature = 0.05;
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   Eigen::Matrix3d second = Eigen::Matrix3d::Zero();
   double wsum = 0;
@@ -245,114 +243,157 @@ std::vector<Pose2> followKeyframes(const std::vector<Pose2>& path, const std::ve
   return out;
 }
 
+/// The incremental pose graph over the keyframes: each keyframe joins with the path's
+/// increment from the one before, is matched against earlier keyframes near its estimate, and
+/// the graph is solved after every accepted closure, so that the next prediction starts from
+/// the corrected past.
+class LoopCloser {
+ public:
+  LoopCloser(const std::vector<Pose2>& path, const std::vector<Points>& points,
+             const PathLoopClosureOptions& o)
+      : path_(path), o_(o), arc_(arcLengths(path)), kf_(keyframeSteps(arc_, o.keyframe_spacing_m)) {
+    // A keyframe's short multiscan is matched inside the long one of another: at the right
+    // pose all its readings can find theirs, and no pose is preferred for overlapping more.
+    for (const std::size_t s : kf_) {
+      short_.push_back(multiscan(path, points, arc_, s, o.query_half_length_m, 2 * o.cell_m));
+      long_.push_back(multiscan(path, points, arc_, s, o.multiscan_half_length_m, 2 * o.cell_m));
+    }
+    fields_.resize(kf_.size());
+  }
+
+  PathLoopClosureResult run() {
+    PathLoopClosureResult result;
+    result.keyframes = kf_.size();
+    graph_.addNode(path_[kf_[0]]);
+    for (std::size_t j = 1; j < kf_.size(); ++j) {
+      addKeyframe(j);
+      std::size_t accepted = 0;
+      for (const std::size_t i : candidates(j)) {
+        ++result.matches_tried;
+        accepted += tryClosure(i, j) ? 1 : 0;
+      }
+      if (accepted == 0) continue;
+      result.closures_accepted += accepted;
+      result.closures_dropped += solveDroppingFalseClosures();
+      last_closure_arc_ = arc_[kf_[j]];
+    }
+    result.poses = result.closures_accepted > result.closures_dropped
+                       ? followKeyframes(path_, arc_, kf_, graph_.poses())
+                       : path_;
+    return result;
+  }
+
+ private:
+  /// Keyframe j joins the graph where the path's increment from keyframe j - 1 puts it.
+  void addKeyframe(std::size_t j) {
+    const Pose2 step = path_[kf_[j - 1]].between(path_[kf_[j]]);
+    const double d = arc_[kf_[j]] - arc_[kf_[j - 1]];
+    graph_.addNode(graph_.poses()[j - 1].compose(step));
+    graph_.addEdge(
+        {j - 1, j, step,
+         diagonalInformation(std::max(0.005, o_.path_sigma_xy_m_per_m * std::sqrt(d)),
+                             std::max(0.002, o_.path_sigma_theta_rad_per_m * std::sqrt(d))),
+         true});
+  }
+
+  /// The search window round a prediction: it grows with the travel since the last closure.
+  double windowXy(std::size_t j) const {
+    return std::clamp(o_.window_xy_per_m * (arc_[kf_[j]] - last_closure_arc_), o_.window_xy_min_m,
+                      o_.window_xy_max_m);
+  }
+  double windowTheta(std::size_t j) const {
+    return std::clamp(o_.window_theta_per_m * (arc_[kf_[j]] - last_closure_arc_),
+                      o_.window_theta_min_rad, o_.window_theta_max_rad);
+  }
+
+  /// Whether keyframe k's multiscan of half length `half` is whole: the path's ends cut it
+  /// short otherwise, and a short reference draws a match into its extent.
+  bool whole(std::size_t k, double half) const {
+    return arc_[kf_[k]] >= half && arc_.back() - arc_[kf_[k]] >= half;
+  }
+  /// Whether keyframes i < j can be matched, and whether i's short multiscan goes inside j's
+  /// long one (the path's start cuts i's short) rather than j's inside i's.
+  std::pair<bool, bool> orientation(std::size_t i, std::size_t j) const {
+    if (whole(i, o_.multiscan_half_length_m) && whole(j, o_.query_half_length_m))
+      return {true, false};
+    if (whole(j, o_.multiscan_half_length_m) && whole(i, o_.query_half_length_m))
+      return {true, true};
+    return {false, false};
+  }
+  bool matchable(std::size_t k) const { return short_[k].size() >= o_.min_points; }
+
+  /// The earlier keyframes, a loop back along the path, nearest to keyframe j's estimate.
+  std::vector<std::size_t> candidates(std::size_t j) const {
+    std::vector<std::pair<double, std::size_t>> near;
+    const Pose2& pj = graph_.poses()[j];
+    const double reach = windowXy(j) + o_.multiscan_half_length_m - o_.query_half_length_m;
+    for (std::size_t i = 0; i < j && arc_[kf_[j]] - arc_[kf_[i]] >= o_.min_loop_length_m; ++i) {
+      if (!matchable(i) || !matchable(j) || !orientation(i, j).first) continue;
+      const Pose2& pi = graph_.poses()[i];
+      const double dist = std::hypot(pi.x_m - pj.x_m, pi.y_m - pj.y_m);
+      if (dist <= reach) near.emplace_back(dist, i);
+    }
+    std::sort(near.begin(), near.end());
+    std::vector<std::size_t> out;
+    for (const auto& [dist, i] : near)
+      if (out.size() < o_.candidates_per_keyframe) out.push_back(i);
+    return out;
+  }
+
+  const MatchField& field(std::size_t k) {
+    if (!fields_[k])
+      fields_[k] = std::make_unique<MatchField>(long_[k], o_.cell_m, o_.match_sigma_m);
+    return *fields_[k];
+  }
+
+  /// Matches keyframes i < j, the short multiscan of one inside the long one of the other
+  /// (j's inside i's unless the path's ends cut i's short), and adds the closure if the match
+  /// stands out.
+  bool tryClosure(std::size_t i, std::size_t j) {
+    const auto [usable, flipped] = orientation(i, j);
+    if (!usable) return false;
+    const std::size_t ref = flipped ? j : i, query = flipped ? i : j;
+    const Pose2 guess = graph_.poses()[ref].between(graph_.poses()[query]);
+    const Match m =
+        correlativeMatch(field(ref), short_[query], guess, windowXy(j), windowTheta(j), o_.cell_m);
+    if (m.score < o_.min_score || m.coarse_score - m.rival_score < o_.min_margin) return false;
+    closures_.push_back(graph_.addEdge({ref, query, m.pose, m.covariance.inverse(), true}));
+    return true;
+  }
+
+  /// Solves the graph, drops the closures it cannot reconcile with the rest, solves again;
+  /// returns how many it dropped.
+  std::size_t solveDroppingFalseClosures() {
+    graph_.optimize({30, 1e-6, 3.0});
+    std::size_t dropped = 0;
+    for (const std::size_t e : closures_)
+      if (graph_.edges()[e].enabled && graph_.chi2(e) > o_.max_closure_chi2) {
+        graph_.setEnabled(e, false);
+        ++dropped;
+      }
+    graph_.optimize({30, 1e-6, 0.0});
+    return dropped;
+  }
+
+  const std::vector<Pose2>& path_;
+  const PathLoopClosureOptions& o_;
+  const std::vector<double> arc_;
+  const std::vector<std::size_t> kf_;
+  std::vector<Points> short_, long_;
+  std::vector<std::unique_ptr<MatchField>> fields_;
+  PoseGraph2D graph_;
+  std::vector<std::size_t> closures_;  ///< edge indices
+  double last_closure_arc_ = 0;
+};
+
 }  // namespace
 
 PathLoopClosureResult closeLoops(const std::vector<Pose2>& path, const std::vector<Points>& points,
-                                 const PathLoopClosureOptions& o) {
+                                 const PathLoopClosureOptions& options) {
   if (points.size() != path.size())
     throw dpmap::InvalidArgument("closeLoops: a reading set per pose is needed");
-  PathLoopClosureResult result;
-  result.poses = path;
-  if (path.size() < 2) return result;
-  const std::vector<double> arc = arcLengths(path);
-  const std::vector<std::size_t> kf = keyframeSteps(arc, o.keyframe_spacing_m);
-  result.keyframes = kf.size();
-  // Each keyframe's multiscan is matched, short, inside the longer ones of keyframes a loop
-  // earlier: so at the right pose all its readings can find theirs, and no pose is preferred
-  // for overlapping more.
-  std::vector<Points> scans, refs;
-  for (const std::size_t s : kf) {
-    scans.push_back(multiscan(path, points, arc, s, o.query_half_length_m, 2 * o.cell_m));
-    refs.push_back(multiscan(path, points, arc, s, o.multiscan_half_length_m, 2 * o.cell_m));
-  }
-  std::vector<std::unique_ptr<MatchField>> fields(kf.size());
-
-  PoseGraph2D graph;
-  std::vector<std::size_t> closures;  // edge indices
-  graph.addNode(path[kf[0]]);
-  double last_closure_arc = 0;
-  for (std::size_t j = 1; j < kf.size(); ++j) {
-    const Pose2 step = path[kf[j - 1]].between(path[kf[j]]);
-    const double d = arc[kf[j]] - arc[kf[j - 1]];
-    graph.addNode(graph.poses()[j - 1].compose(step));
-    graph.addEdge(
-        {j - 1, j, step,
-         diagonalInformation(std::max(0.005, o.path_sigma_xy_m_per_m * std::sqrt(d)),
-                             std::max(0.002, o.path_sigma_theta_rad_per_m * std::sqrt(d))),
-         true});
-    if (scans[j].size() < o.min_points) continue;
-    // The earlier keyframes nearest to this one's estimate, a loop back along the path.
-    const double since = std::min(arc[kf[j]] - last_closure_arc, arc[kf[j]]);
-    const double wxy = std::clamp(o.window_xy_per_m * since, o.window_xy_min_m, o.window_xy_max_m);
-    const double wth =
-        std::clamp(o.window_theta_per_m * since, o.window_theta_min_rad, o.window_theta_max_rad);
-    std::vector<std::pair<double, std::size_t>> near;
-    const Pose2& pj = graph.poses()[j];
-    for (std::size_t i = 0; i < j; ++i) {
-      if (arc[kf[j]] - arc[kf[i]] < o.min_loop_length_m) break;
-      // A reference cut short by the path's ends would draw a match into its extent.
-      if (scans[i].size() < o.min_points || arc[kf[i]] < o.multiscan_half_length_m) continue;
-      const Pose2& pi = graph.poses()[i];
-      const double dist = std::hypot(pi.x_m - pj.x_m, pi.y_m - pj.y_m);
-      if (dist <= wxy + 1.5) near.emplace_back(dist, i);
-    }
-    std::sort(near.begin(), near.end());
-    if (near.size() > o.candidates_per_keyframe) near.resize(o.candidates_per_keyframe);
-    bool accepted = false;
-    for (const auto& [dist, i] : near) {
-      if (!fields[i]) fields[i] = std::make_unique<MatchField>(refs[i], o.cell_m, o.match_sigma_m);
-      ++result.matches_tried;
-      const Match m =
-          correlativeMatch(*fields[i], scans[j], graph.poses()[i].between(pj), wxy, wth, o.cell_m);
-      if (std::getenv("DPSLAM_LC_DEBUG") != nullptr)
-        std::fprintf(stderr,
-                     "LC %zu %zu score %.3f coarse %.3f rival %.3f pose %.3f %.3f %.4f guess %.3f "
-                     "%.3f %.4f sd %.3f %.3f %.4f w %.2f %.3f\n",
-                     kf[i], kf[j], m.score, m.coarse_score, m.rival_score, m.pose.x_m, m.pose.y_m,
-                     m.pose.theta_rad, graph.poses()[i].between(pj).x_m,
-                     graph.poses()[i].between(pj).y_m, graph.poses()[i].between(pj).theta_rad,
-                     std::sqrt(m.covariance(0, 0)), std::sqrt(m.covariance(1, 1)),
-                     std::sqrt(m.covariance(2, 2)), wxy, wth);
-      if (std::getenv("DPSLAM_LC_DUMP") != nullptr) {
-        char name[64];
-        std::snprintf(name, sizeof name, "/tmp/lcd/%zu_%zu.txt", kf[i], kf[j]);
-        FILE* f = std::fopen(name, "w");
-        for (const auto& p : refs[i]) std::fprintf(f, "r %f %f\n", p.x(), p.y());
-        for (const auto& p : scans[j]) std::fprintf(f, "q %f %f\n", p.x(), p.y());
-        std::fclose(f);
-      }
-      if (m.score < o.min_score || m.coarse_score - m.rival_score < o.min_margin) continue;
-      // The other way round: keyframe i's short multiscan inside j's long one must land where
-      // the match says. A match that slid a multiscan into the other's extent does not.
-      if (!fields[j]) fields[j] = std::make_unique<MatchField>(refs[j], o.cell_m, o.match_sigma_m);
-      const Pose2 back_guess = m.pose.between(Pose2{});
-      const Match back = correlativeMatch(*fields[j], scans[i], back_guess, 2 * o.cell_m * kCoarse,
-                                          0.07, o.cell_m);
-      const Pose2 loop = m.pose.compose(back.pose);
-      if (std::getenv("DPSLAM_LC_DEBUG") != nullptr)
-        std::fprintf(stderr, "LCBACK %zu %zu score %.3f loop %.3f %.3f %.4f\n", kf[i], kf[j],
-                     back.score, loop.x_m, loop.y_m, loop.theta_rad);
-      if (std::getenv("LC_NOBACK") == nullptr &&
-          (back.score < o.min_score || std::hypot(loop.x_m, loop.y_m) > o.max_disagreement_m ||
-           std::abs(loop.theta_rad) > o.max_disagreement_rad))
-        continue;
-      closures.push_back(graph.addEdge({i, j, m.pose, m.covariance.inverse(), true}));
-      accepted = true;
-      ++result.closures_accepted;
-    }
-    if (!accepted) continue;
-    graph.optimize({30, 1e-6, 3.0});
-    for (const std::size_t e : closures)
-      if (graph.edges()[e].enabled && graph.chi2(e) > o.max_closure_chi2) {
-        graph.setEnabled(e, false);
-        ++result.closures_dropped;
-      }
-    graph.optimize({30, 1e-6, 0.0});
-    last_closure_arc = arc[kf[j]];
-  }
-  if (result.closures_accepted == result.closures_dropped) return result;
-  result.poses = followKeyframes(path, arc, kf, graph.poses());
-  return result;
+  if (path.size() < 2) return PathLoopClosureResult{path};
+  return LoopCloser(path, points, options).run();
 }
 
 }  // namespace dpslam::models

@@ -33,9 +33,7 @@ struct PathLoopClosureOptions {
   double min_score = 0.7;            ///< mean match of a multiscan's readings to accept a loop
   /// ... and its margin over the best match farther than 0.6 m from it (a corridor matches
   /// all along: only a match that stands out is taken)
-  double min_margin = 0.05;
-  /// The same match made the other way round must agree within these
-  double max_disagreement_m = 0.25, max_disagreement_rad = 0.07;
+  double min_margin = 0.1;
   std::size_t min_points = 40;  ///< readings a multiscan needs to be matched
   /// The search window round the path's prediction grows with the distance travelled since
   /// the last accepted closure: xy by this fraction, heading by this many rad per metre.

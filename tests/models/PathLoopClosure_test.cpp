@@ -1,0 +1,123 @@
+#include "models/PathLoopClosure.h"
+
+#include "models/OccupancyWorld.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+using dpmap::Pose2;
+using dpslam::models::closeLoops;
+using dpslam::models::OccupancyWorld;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+using Points = std::vector<std::vector<Eigen::Vector2f>>;
+
+/// A ring corridor 2.2 m wide round a 9.6 x 5.6 m block, with boxes standing out of its walls
+/// at irregular places (what a corridor's recesses and cabinets give a sonar to match).
+OccupancyWorld ringCorridor() {
+  OccupancyWorld w = OccupancyWorld::empty(0.05, -0.5, -0.5, 300, 220);
+  w.fillRectangle(-0.15, -0.15, 14.15, 0.0);
+  w.fillRectangle(-0.15, 10.0, 14.15, 10.15);
+  w.fillRectangle(-0.15, -0.15, 0.0, 10.15);
+  w.fillRectangle(14.0, -0.15, 14.15, 10.15);
+  w.fillRectangle(2.2, 2.2, 11.8, 7.8);
+  const double boxes[][4] = {{1.3, 0, 1.8, 0.35},    {4.9, 0, 5.2, 0.5},   {8.1, 0, 8.9, 0.3},
+                             {13.6, 2.5, 14, 3.1},   {13.7, 6.0, 14, 6.3}, {10.2, 9.6, 10.9, 10},
+                             {6.0, 9.5, 6.3, 10},    {2.5, 9.7, 3.4, 10},  {0, 7.1, 0.45, 7.5},
+                             {0, 3.9, 0.3, 4.6},     {5.0, 7.8, 5.4, 8.1}, {9.0, 1.9, 9.8, 2.2},
+                             {11.8, 4.4, 12.1, 4.9}, {2.0, 5.6, 2.2, 6.2}};
+  for (const auto& b : boxes) w.fillRectangle(b[0], b[1], b[2], b[3]);
+  return w;
+}
+
+/// The route along the corridor's centre, anticlockwise from (1.1, 1.1): 5 cm steps, turns on
+/// the spot in 0.1 rad steps, for `metres` of travel.
+std::vector<Pose2> route(double metres) {
+  const double corners[4][2] = {{12.9, 1.1}, {12.9, 8.9}, {1.1, 8.9}, {1.1, 1.1}};
+  std::vector<Pose2> poses{{1.1, 1.1, 0}};
+  double travelled = 0;
+  for (int c = 0; travelled < metres; c = (c + 1) % 4) {
+    Pose2 p = poses.back();
+    const double len = std::hypot(corners[c][0] - p.x_m, corners[c][1] - p.y_m);
+    for (int k = 1; k <= static_cast<int>(std::round(len / 0.05)) && travelled < metres; ++k) {
+      p = p.compose({0.05, 0, 0});
+      poses.push_back(p);
+      travelled += 0.05;
+    }
+    for (int k = 0; k < 16; ++k) {
+      p = p.compose({0, 0, 0.5 * kPi / 16});
+      poses.push_back(p);
+    }
+  }
+  return poses;
+}
+
+/// A ring of 16 range readings at every pose (no noise), as points in the robot frame.
+Points readings(const OccupancyWorld& w, const std::vector<Pose2>& poses) {
+  Points out;
+  for (const Pose2& p : poses) {
+    std::vector<Eigen::Vector2f> ring;
+    for (int k = 0; k < 16; ++k) {
+      const double b = k * kPi / 8;
+      const double r = w.castRay(p.x_m, p.y_m, p.theta_rad + b, 4.0);
+      if (std::isfinite(r))
+        ring.emplace_back(static_cast<float>(r * std::cos(b)), static_cast<float>(r * std::sin(b)));
+    }
+    out.push_back(ring);
+  }
+  return out;
+}
+
+/// `truth` dead-reckoned with a heading drift per metre and a turn 2 % too large.
+std::vector<Pose2> drifted(const std::vector<Pose2>& truth, double drift_rad_per_m) {
+  std::vector<Pose2> out{truth.front()};
+  for (std::size_t t = 1; t < truth.size(); ++t) {
+    Pose2 u = truth[t - 1].between(truth[t]);
+    u.theta_rad += 0.02 * u.theta_rad + drift_rad_per_m * std::hypot(u.x_m, u.y_m);
+    out.push_back(out.back().compose(u));
+  }
+  return out;
+}
+
+double rmse(const std::vector<Pose2>& a, const std::vector<Pose2>& b) {
+  double sum = 0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    sum += std::pow(a[i].x_m - b[i].x_m, 2) + std::pow(a[i].y_m - b[i].y_m, 2);
+  return std::sqrt(sum / static_cast<double>(a.size()));
+}
+
+}  // namespace
+
+TEST(PathLoopClosure, ClosingTheRingTakesOutMostOfTheDrift) {
+  const OccupancyWorld world = ringCorridor();
+  const std::vector<Pose2> truth = route(52);
+  const std::vector<Pose2> path = drifted(truth, 0.006);
+  const auto result = closeLoops(path, readings(world, truth));
+  const double before = rmse(path, truth), after = rmse(result.poses, truth);
+  ASSERT_EQ(result.poses.size(), path.size());
+  EXPECT_GT(before, 1.0);
+  EXPECT_GE(result.closures_accepted - result.closures_dropped, 3u);
+  EXPECT_LT(after, 0.25 * before) << "before " << before << " m, after " << after << " m";
+}
+
+TEST(PathLoopClosure, APathThatNeverComesBackIsLeftAsItIs) {
+  const OccupancyWorld world = ringCorridor();
+  const std::vector<Pose2> truth = route(30);
+  const std::vector<Pose2> path = drifted(truth, 0.006);
+  const auto result = closeLoops(path, readings(world, truth));
+  EXPECT_EQ(result.closures_accepted, 0u);
+  ASSERT_EQ(result.poses.size(), path.size());
+  for (std::size_t t = 0; t < path.size(); ++t) {
+    EXPECT_EQ(result.poses[t].x_m, path[t].x_m);
+    EXPECT_EQ(result.poses[t].theta_rad, path[t].theta_rad);
+  }
+}
+
+TEST(PathLoopClosure, NeedsAReadingSetPerPose) {
+  EXPECT_THROW(closeLoops({{0, 0, 0}, {1, 0, 0}}, Points(1)), dpmap::InvalidArgument);
+  EXPECT_EQ(closeLoops({}, {}).poses.size(), 0u);
+}
