@@ -49,7 +49,8 @@ const char* kRunHelp =
     R"(usage: dpslam run CONFIG.ini [--set SECTION.key=value]... [--out DIR]
 
 Runs DP-SLAM on the log named in CONFIG.ini and writes, in the output folder:
-  trajectory.tum           best final particle's whole path (through its ancestry)
+  trajectory.tum           best final particle's whole path (through its ancestry); with
+                           [loop_closure] enabled, that path with its loops closed
   trajectory_filtered.tum  best particle at each step, as it was then
   map.png, map_path.png    final map of the best particle; map_path.png adds trajectory.tum
                            (red) and the odometry the filter was given (blue: scan-matched
@@ -69,7 +70,7 @@ options:
   --out DIR                output folder (overrides [output] dir)
   --help                   this text
 
-Config sections: [input] [filter] [motion] [sensor] [output] [limits], and for
+Config sections: [input] [filter] [motion] [sensor] [loop_closure] [output] [limits], and for
 [filter] mode = hierarchical [hierarchy] [high_sensor]; see config/default.ini, which
 documents every key. Relative paths in [input] are relative to the config file's folder.
 )";
