@@ -63,7 +63,7 @@ Pictures writePictures(const CompareResults& in, const std::string& work) {
     MapPanel p;
     p.title = results[k].name;
     p.map = results[k].map;
-    for (const auto& s : results[k].traj) p.path.push_back(s.pose);
+    p.path = posesOf(results[k].traj);
     p.color = seriesColor(k);
     panels.push_back(std::move(p));
   }

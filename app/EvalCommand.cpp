@@ -415,8 +415,8 @@ Json evalLoopClosure(const EvalArgs& a, const TrajectoryFile& est_file) {
     throw UserError("--loop-early " + std::to_string(early) + " + --loop-late " +
                     std::to_string(late) + " exceed the " + std::to_string(n) + " steps of " +
                     a.loop_log);
-  std::vector<dpmap::Pose2> est, odom;
-  for (const StampedPose& p : est_file.poses) est.push_back(p.pose);
+  const std::vector<dpmap::Pose2> est = posesOf(est_file.poses);
+  std::vector<dpmap::Pose2> odom;
   for (const LogStep& st : log.steps) odom.push_back(st.odometry);
   // Returns at or beyond the log's own maximum range are never used (LoopClosure.cpp).
   constexpr double kAnyRange = std::numeric_limits<double>::infinity();

@@ -282,8 +282,8 @@ int rbpfCommand(const Args& args) {
                     "]: the MRPT configuration builds no occupancy grid (occupancyGrid_count = 0)");
   const GridExport g = exportMrptGrid(*grid);
 
-  std::vector<dpmap::Pose2> path_poses, odom_poses;
-  for (const auto& p : smoothed) path_poses.push_back(p.pose);
+  const std::vector<dpmap::Pose2> path_poses = posesOf(smoothed);
+  std::vector<dpmap::Pose2> odom_poses;
   for (std::size_t t = 0; t < run.done; ++t)
     odom_poses.push_back(start.compose(log.steps.front().odometry.between(log.steps[t].odometry)));
   const auto out = [&](const char* name) { return (fs::path(s.run.out_dir) / name).string(); };

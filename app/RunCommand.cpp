@@ -75,13 +75,6 @@ Config sections: [input] [filter] [motion] [sensor] [loop_closure] [output] [lim
 documents every key. Relative paths in [input] are relative to the config file's folder.
 )";
 
-std::vector<dpmap::Pose2> posesOf(const std::vector<StampedPose>& path) {
-  std::vector<dpmap::Pose2> poses;
-  poses.reserve(path.size());
-  for (const StampedPose& p : path) poses.push_back(p.pose);
-  return poses;
-}
-
 /// Each step's readings with an echo, as points in the robot frame.
 std::vector<std::vector<Eigen::Vector2f>> scanPoints(const Log& log, const RunSettings& s) {
   std::vector<std::vector<Eigen::Vector2f>> points(log.steps.size());
@@ -221,8 +214,8 @@ std::pair<std::string, std::string> writeOutputs(
       for (const char* f : kMapFiles) not_written.emplace_back(f, r.export_refused);
     } else {
       const dpmap::Pose2 start = runStartPose(s, log);
-      std::vector<dpmap::Pose2> path_poses, odom_poses;
-      for (const auto& p : r.smoothed) path_poses.push_back(p.pose);
+      const std::vector<dpmap::Pose2> path_poses = posesOf(r.smoothed);
+      std::vector<dpmap::Pose2> odom_poses;
       for (std::size_t i = 0; i < done; ++i)
         odom_poses.push_back(
             start.compose(log.steps.front().odometry.between(log.steps[i].odometry)));

@@ -29,6 +29,13 @@ static std::string formatCoordinate(double v) {
   return buf;
 }
 
+std::vector<dpmap::Pose2> posesOf(const std::vector<StampedPose>& trajectory) {
+  std::vector<dpmap::Pose2> poses;
+  poses.reserve(trajectory.size());
+  for (const StampedPose& p : trajectory) poses.push_back(p.pose);
+  return poses;
+}
+
 std::string formatTum(const std::vector<StampedPose>& trajectory) {
   std::string out = "# timestamp x y z qx qy qz qw\n";
   out.reserve(out.size() + trajectory.size() * 96);

@@ -15,6 +15,9 @@ struct StampedPose {
   dpmap::Pose2 pose;
 };
 
+/// The poses of `trajectory`, without their timestamps.
+std::vector<dpmap::Pose2> posesOf(const std::vector<StampedPose>& trajectory);
+
 /// The TUM text for `trajectory` (planar: z = 0, quaternion of a rotation by theta about z).
 /// Timestamps are written with 9 decimals, or with 17 significant digits where 9 decimals would
 /// not read back as the same double, so they match the input's timestamps exactly.

@@ -251,13 +251,15 @@ class LoopCloser {
  public:
   LoopCloser(const std::vector<Pose2>& path, const std::vector<Points>& points,
              const PathLoopClosureOptions& o)
-      : path_(path), o_(o), arc_(arcLengths(path)), kf_(keyframeSteps(arc_, o.keyframe_spacing_m)) {
+      : path_(path),
+        points_(points),
+        o_(o),
+        arc_(arcLengths(path)),
+        kf_(keyframeSteps(arc_, o.keyframe_spacing_m)) {
     // A keyframe's short multiscan is matched inside the long one of another: at the right
     // pose all its readings can find theirs, and no pose is preferred for overlapping more.
-    for (const std::size_t s : kf_) {
+    for (const std::size_t s : kf_)
       short_.push_back(multiscan(path, points, arc_, s, o.query_half_length_m, 2 * o.cell_m));
-      long_.push_back(multiscan(path, points, arc_, s, o.multiscan_half_length_m, 2 * o.cell_m));
-    }
     fields_.resize(kf_.size());
   }
 
@@ -340,9 +342,12 @@ class LoopCloser {
     return out;
   }
 
+  /// The match field over keyframe k's long multiscan, made the first time k is a reference.
   const MatchField& field(std::size_t k) {
     if (!fields_[k])
-      fields_[k] = std::make_unique<MatchField>(long_[k], o_.cell_m, o_.match_sigma_m);
+      fields_[k] = std::make_unique<MatchField>(
+          multiscan(path_, points_, arc_, kf_[k], o_.multiscan_half_length_m, 2 * o_.cell_m),
+          o_.cell_m, o_.match_sigma_m);
     return *fields_[k];
   }
 
@@ -376,10 +381,11 @@ class LoopCloser {
   }
 
   const std::vector<Pose2>& path_;
+  const std::vector<Points>& points_;
   const PathLoopClosureOptions& o_;
   const std::vector<double> arc_;
   const std::vector<std::size_t> kf_;
-  std::vector<Points> short_, long_;
+  std::vector<Points> short_;  ///< each keyframe's short multiscan
   std::vector<std::unique_ptr<MatchField>> fields_;
   PoseGraph2D graph_;
   std::vector<std::size_t> closures_;  ///< edge indices
