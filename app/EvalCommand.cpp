@@ -86,6 +86,10 @@ map options (pixels: < 100 occupied, > 200 free, otherwise unknown):
   --gt-origin X Y        world position (m) of the lower-left corner of
                          --gt-map (both default 0 0; without any resolution
                          the images are compared pixel by pixel)
+  --gt-start X Y         the robot's start (m, world frame): walls are then the
+                         faces of the free space reachable from it (not the far
+                         side of an outer wall), and the map's free cells outside
+                         that space are counted
 
 output:
   --json FILE            also write the results as JSON (atomically)
@@ -98,7 +102,7 @@ struct EvalArgs {
   bool align = false;
   std::optional<double> tolerance_s, rpe_delta_s, rpe_delta_m, max_relation_dt_s;
   std::optional<double> resolution_m, map_resolution_m, gt_resolution_m;
-  std::optional<std::pair<double, double>> map_origin_m, gt_origin_m;
+  std::optional<std::pair<double, double>> map_origin_m, gt_origin_m, gt_start_m;
 };
 
 double parseNumber(const std::string& option, const std::string& text) {
@@ -191,6 +195,8 @@ EvalArgs parseArgs(const Args& args, bool& help) {
       a.map_origin_m = point();
     } else if (opt == "--gt-origin") {
       a.gt_origin_m = point();
+    } else if (opt == "--gt-start") {
+      a.gt_start_m = point();
     } else if (opt.rfind("-", 0) == 0) {
       throw UserError("unknown option '" + opt + "' (see 'dpslam eval --help')");
     } else {
@@ -219,8 +225,9 @@ EvalArgs parseArgs(const Args& args, bool& help) {
   if (a.relations.empty() && a.max_relation_dt_s)
     throw UserError("--max-relation-dt needs --relations");
   if (!map_mode && (a.resolution_m || a.map_resolution_m || a.gt_resolution_m || a.map_origin_m ||
-                    a.gt_origin_m))
-    throw UserError("--resolution, --map-resolution, --gt-resolution and the origins need --map");
+                    a.gt_origin_m || a.gt_start_m))
+    throw UserError(
+        "--resolution, --map-resolution, --gt-resolution, the origins and --gt-start need --map");
   if (map_mode && (a.map_origin_m || a.gt_origin_m) &&
       !(a.resolution_m || (a.map_resolution_m && a.gt_resolution_m)))
     throw UserError("--map-origin/--gt-origin need the resolution of both images (--resolution)");
@@ -458,7 +465,13 @@ Json evalMap(const EvalArgs& a) {
   const auto go = a.gt_origin_m.value_or(std::make_pair(0.0, 0.0));
   const OccupancyImage est = readOccupancyPng(a.map, map_res, mo.first, mo.second);
   const OccupancyImage gt = readOccupancyPng(a.gt_map, gt_res, go.first, go.second);
-  const MapScore s = compareMaps(est, gt);
+  const std::vector<uint8_t> reach =
+      a.gt_start_m ? reachableFree(gt, a.gt_start_m->first, a.gt_start_m->second)
+                   : std::vector<uint8_t>{};
+  if (a.gt_start_m && reach.empty())
+    throw UserError("--gt-start " + Json::number(a.gt_start_m->first) + " " +
+                    Json::number(a.gt_start_m->second) + ": not a free cell of " + a.gt_map);
+  const MapScore s = compareMaps(est, gt, reach);
   std::printf("map %s (%dx%d) vs ground truth %s (%dx%d)\n", a.map.c_str(), est.width, est.height,
               a.gt_map.c_str(), gt.width, gt.height);
   std::printf("  cells known in both      %zu of %zu (gt known %zu, map known %zu)\n", s.known_both,
@@ -468,8 +481,14 @@ Json evalMap(const EvalArgs& a) {
               s.true_occupied, s.true_occupied + s.false_occupied);
   std::printf("  occupied recall          %s (%zu of %zu)\n", fmt(s.recall).c_str(),
               s.true_occupied, s.true_occupied + s.missed_occupied);
-  std::printf("  walls recovered (1 cell) %s (%zu of %zu)\n", fmt(s.wall_recovery).c_str(),
-              s.walls_recovered, s.walls);
+  std::printf("  walls recovered (1 cell) %s (%zu of %zu%s)\n", fmt(s.wall_recovery).c_str(),
+              s.walls_recovered, s.walls, s.walls_facing_start ? " facing the start's space" : "");
+  FreeOutsideScore outside;
+  if (a.gt_start_m) {
+    outside = freeSpaceOutside(est, gt, a.gt_start_m->first, a.gt_start_m->second);
+    std::printf("  free outside the walls   %s (%zu of %zu free cells)\n",
+                fmt(outside.share).c_str(), outside.outside, outside.est_free);
+  }
 
   Json j = Json::object();
   j.set("map", a.map)
@@ -492,7 +511,12 @@ Json evalMap(const EvalArgs& a) {
       .set("recall", s.recall)
       .set("walls", s.walls)
       .set("walls_recovered", s.walls_recovered)
-      .set("wall_recovery", s.wall_recovery);
+      .set("wall_recovery", s.wall_recovery)
+      .set("walls_facing_start", s.walls_facing_start);
+  if (a.gt_start_m)
+    j.set("gt_start_m", Json::array({a.gt_start_m->first, a.gt_start_m->second}))
+        .set("free_outside", outside.outside)
+        .set("free_outside_share", outside.share);
   return j;
 }
 

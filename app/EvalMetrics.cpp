@@ -234,8 +234,16 @@ RelationsResult computeRelationsError(const std::vector<StampedPose>& traj,
   return r;
 }
 
-MapScore compareMaps(const OccupancyImage& est, const OccupancyImage& gt) {
+MapScore compareMaps(const OccupancyImage& est, const OccupancyImage& gt,
+                     const std::vector<uint8_t>& reach) {
   MapScore s;
+  s.walls_facing_start = !reach.empty();
+  const auto faces = [&](int c, int r) {
+    if (c < 0 || r < 0 || c >= gt.width || r >= gt.height) return false;
+    const std::size_t i = static_cast<std::size_t>(r) * static_cast<std::size_t>(gt.width) +
+                          static_cast<std::size_t>(c);
+    return reach.empty() ? gt.cells[i] == CellState::Free : reach[i] != 0;
+  };
   const auto estAt = [&](double x, double y, int dc, int dr) {
     const int col = static_cast<int>(std::floor((x - est.origin_x_m) / est.resolution_m)) + dc;
     const int row_from_bottom =
@@ -261,8 +269,7 @@ MapScore compareMaps(const OccupancyImage& est, const OccupancyImage& gt) {
         if (!go && !eo) ++s.true_free;
       }
       if (g != CellState::Occupied) continue;
-      const bool wall = gt.at(c - 1, r) == CellState::Free || gt.at(c + 1, r) == CellState::Free ||
-                        gt.at(c, r - 1) == CellState::Free || gt.at(c, r + 1) == CellState::Free;
+      const bool wall = faces(c - 1, r) || faces(c + 1, r) || faces(c, r - 1) || faces(c, r + 1);
       if (!wall) continue;
       ++s.walls;
       bool found = false;
@@ -279,6 +286,32 @@ MapScore compareMaps(const OccupancyImage& est, const OccupancyImage& gt) {
   return s;
 }
 
+std::vector<uint8_t> reachableFree(const OccupancyImage& gt, double x_m, double y_m) {
+  const int c0 = static_cast<int>(std::floor((x_m - gt.origin_x_m) / gt.resolution_m));
+  const int r0 =
+      gt.height - 1 - static_cast<int>(std::floor((y_m - gt.origin_y_m) / gt.resolution_m));
+  if (gt.at(c0, r0) != CellState::Free) return {};
+  const auto idx = [&](int c, int r) {
+    return static_cast<std::size_t>(r) * static_cast<std::size_t>(gt.width) +
+           static_cast<std::size_t>(c);
+  };
+  std::vector<uint8_t> reach(gt.cells.size(), 0);
+  std::vector<std::pair<int, int>> stack = {{c0, r0}};
+  reach[idx(c0, r0)] = 1;
+  while (!stack.empty()) {
+    const auto [c, r] = stack.back();
+    stack.pop_back();
+    const int dc[4] = {1, -1, 0, 0}, dr[4] = {0, 0, 1, -1};
+    for (int k = 0; k < 4; ++k) {
+      const int nc = c + dc[k], nr = r + dr[k];
+      if (gt.at(nc, nr) != CellState::Free || reach[idx(nc, nr)]) continue;
+      reach[idx(nc, nr)] = 1;
+      stack.push_back({nc, nr});
+    }
+  }
+  return reach;
+}
+
 FreeOutsideScore freeSpaceOutside(const OccupancyImage& est, const OccupancyImage& gt,
                                   double start_x_m, double start_y_m) {
   FreeOutsideScore s;
@@ -287,29 +320,9 @@ FreeOutsideScore freeSpaceOutside(const OccupancyImage& est, const OccupancyImag
     row = gt.height - 1 - static_cast<int>(std::floor((y - gt.origin_y_m) / gt.resolution_m));
     return col >= 0 && row >= 0 && col < gt.width && row < gt.height;
   };
-  // Flood fill of the ground truth's free space from the start (4-neighbours).
-  std::vector<uint8_t> reach(gt.cells.size(), 0);
-  int c0 = 0, r0 = 0;
-  if (cellOf(start_x_m, start_y_m, c0, r0) && gt.at(c0, r0) == CellState::Free) {
-    s.start_free = true;
-    const auto idx = [&](int c, int r) {
-      return static_cast<std::size_t>(r) * static_cast<std::size_t>(gt.width) +
-             static_cast<std::size_t>(c);
-    };
-    std::vector<std::pair<int, int>> stack = {{c0, r0}};
-    reach[idx(c0, r0)] = 1;
-    while (!stack.empty()) {
-      const auto [c, r] = stack.back();
-      stack.pop_back();
-      const int dc[4] = {1, -1, 0, 0}, dr[4] = {0, 0, 1, -1};
-      for (int k = 0; k < 4; ++k) {
-        const int nc = c + dc[k], nr = r + dr[k];
-        if (gt.at(nc, nr) != CellState::Free || reach[idx(nc, nr)]) continue;
-        reach[idx(nc, nr)] = 1;
-        stack.push_back({nc, nr});
-      }
-    }
-  }
+  std::vector<uint8_t> reach = reachableFree(gt, start_x_m, start_y_m);
+  s.start_free = !reach.empty();
+  if (reach.empty()) reach.assign(gt.cells.size(), 0);
   for (int r = 0; r < est.height; ++r)
     for (int c = 0; c < est.width; ++c) {
       if (est.at(c, r) != CellState::Free) continue;

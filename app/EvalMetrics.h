@@ -164,14 +164,24 @@ struct MapScore {
   std::size_t true_free = 0;            ///< gt free, est free
   double precision = ErrorStats::kNaN;  ///< true / (true + false) occupied
   double recall = ErrorStats::kNaN;     ///< true / (true + missed) occupied
-  /// Walls: occupied ground-truth cells with a free 4-neighbour. Recovered: the estimated map
-  /// has an occupied cell within one of its cells (3×3 block) of the wall cell's centre.
+  /// Walls: occupied ground-truth cells with a free 4-neighbour; with the free space reachable
+  /// from the start given, only those with a 4-neighbour in it (the faces the robot could see,
+  /// not the far side of a building's outer wall). Recovered: the estimated map has an
+  /// occupied cell within one of its cells (3×3 block) of the wall cell's centre.
+  bool walls_facing_start = false;
   std::size_t walls = 0;
   std::size_t walls_recovered = 0;
   double wall_recovery = ErrorStats::kNaN;  ///< walls_recovered / walls
 };
 
-MapScore compareMaps(const OccupancyImage& est, const OccupancyImage& gt);
+/// The ground truth's free cells (row-major, 1 = reachable) connected by 4-neighbours to the
+/// cell of the world point `x_m, y_m`; empty when that cell is not free.
+std::vector<uint8_t> reachableFree(const OccupancyImage& gt, double x_m, double y_m);
+
+/// `reach`: reachableFree() from the robot's start, or empty (walls: every occupied cell with
+/// a free 4-neighbour).
+MapScore compareMaps(const OccupancyImage& est, const OccupancyImage& gt,
+                     const std::vector<uint8_t>& reach = {});
 
 /// Free space the estimated map claims where the robot could not have seen any: its free cells
 /// whose centre lies in an occupied ground-truth cell, outside the ground-truth image, or in

@@ -176,13 +176,13 @@ RunMetrics evaluateRun(const std::vector<StampedPose>& traj, const GroundTruth& 
         readOccupancyPng(map_png, p.resolution_m, p.origin_x_m, p.origin_y_m);
     const OccupancyImage ref =
         readOccupancyPng(gt.map, gt.map_resolution_m, gt.map_origin_x_m, gt.map_origin_y_m);
-    m.map = compareMaps(est, ref);
-    m.has_map_score = true;
     dpmap::Pose2 start = traj.front().pose;
     if (!gt.trajectory.empty()) {
       const auto g = readTrajectoryFile(gt.trajectory).poses;
       if (!g.empty()) start = g.front().pose;
     }
+    m.map = compareMaps(est, ref, reachableFree(ref, start.x_m, start.y_m));
+    m.has_map_score = true;
     m.free_outside = freeSpaceOutside(est, ref, start.x_m, start.y_m);
   }
   return m;

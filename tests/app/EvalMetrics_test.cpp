@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -321,6 +322,39 @@ TEST(EvalMetrics, FreeSpaceOutsideTheWallsByHand) {
   EXPECT_TRUE(std::isnan(wall.share));
   // No free cell in the estimate: no share.
   EXPECT_TRUE(std::isnan(freeSpaceOutside(grid({"###"}), gt, 1.5, 1.5).share));
+}
+
+TEST(EvalMetrics, WallsFacingTheStartLeaveOutTheFarSideOfAWall) {
+  // A room (x in [2, 4)) inside a one-cell wall, with free ground outside it all round.
+  const auto gt = grid({"......",  //
+                        ".####.",  //
+                        ".#..#.",  //
+                        ".#..#.",  //
+                        ".####.",  //
+                        "......"});
+  // Every occupied cell faces the free ground outside.
+  EXPECT_EQ(compareMaps(gt, gt).walls, 12u);
+  // From inside the room only its 8 inner faces can be seen: the corners face outside only.
+  const std::vector<uint8_t> reach = reachableFree(gt, 2.5, 2.5);
+  ASSERT_EQ(reach.size(), gt.cells.size());
+  EXPECT_EQ(std::count(reach.begin(), reach.end(), 1), 4);
+  const MapScore inside = compareMaps(gt, gt, reach);
+  EXPECT_TRUE(inside.walls_facing_start);
+  EXPECT_EQ(inside.walls, 8u);
+  EXPECT_EQ(inside.walls_recovered, 8u);
+  // An estimate holding only the room's left wall recovers the left wall's faces, and the
+  // rows above and below it (within one cell) but nothing on the right.
+  const auto left = grid({"??????",  //
+                          "?#????",  //
+                          "?#????",  //
+                          "?#????",  //
+                          "?#????",  //
+                          "??????"});
+  EXPECT_EQ(compareMaps(left, gt, reach).walls_recovered, 4u);  // (1,2) (1,3) (2,1) (2,4)
+  // From outside, the room's inner faces are out of sight.
+  EXPECT_EQ(compareMaps(gt, gt, reachableFree(gt, 0.5, 0.5)).walls, 12u);
+  // A start in a wall has no reachable space.
+  EXPECT_TRUE(reachableFree(gt, 1.5, 1.5).empty());
 }
 
 }  // namespace
