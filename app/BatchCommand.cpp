@@ -261,13 +261,25 @@ void readSummary(const std::string& run_dir, ResultRow& row) {
   row.values["resolution_m"] = s.numberAt("resolution_m");
 }
 
+/// The longest range the log's sensors read (the sonars' or the laser's), 0 for none.
+double sensorRange(const Log& log) {
+  double range = 0;
+  for (const LogStep& step : log.steps) {
+    if (step.has_sonar) range = std::max(range, step.sonar.max_range_m);
+    if (step.has_laser) range = std::max(range, step.laser.max_range_m);
+  }
+  return range;
+}
+
 /// The errors of the run's trajectory and map against the ground truth, and of dead reckoning
 /// on the same log from the same start: the baseline each error is put against (a ratio
 /// below 1 beats it).
 void evaluate(const CompareSetup& c, const std::string& run_dir, ResultRow& row) {
   const auto traj = readTum((fs::path(run_dir) / "trajectory.tum").string());
+  RunSettings rs;
+  const Log input = readCompareLog(c, rs);
   const RunMetrics m = evaluateRun(traj, c.gt, (fs::path(run_dir) / "map.png").string(),
-                                   (fs::path(run_dir) / "map.yaml").string());
+                                   (fs::path(run_dir) / "map.yaml").string(), sensorRange(input));
   row.values["primary_error_m"] = m.primaryError();
   row.values["ate_rmse_m"] = m.ate_rmse_m;
   row.values["ate_mean_m"] = m.ate_mean_m;
@@ -284,8 +296,6 @@ void evaluate(const CompareSetup& c, const std::string& run_dir, ResultRow& row)
     row.values["map_wall_recovery"] = m.map.wall_recovery;
     row.values["map_free_outside"] = m.free_outside.share;
   }
-  RunSettings rs;
-  const Log input = readCompareLog(c, rs);
   const RunMetrics odo = evaluateRun(deadReckoning(input, rs), c.gt);
   row.values["odometry_ate_rmse_m"] = odo.ate_rmse_m;
   row.values["odometry_ate_aligned_rmse_m"] = odo.ate_aligned_rmse_m;

@@ -90,6 +90,9 @@ map options (pixels: < 100 occupied, > 200 free, otherwise unknown):
                          faces of the free space reachable from it (not the far
                          side of an outer wall), and the map's free cells outside
                          that space are counted
+  --view-path GT.tum     with --view-range M: the walls are only those a sensor
+  --view-range M         of range M on that path (the ground truth of the part
+                         of the log that was run) saw first along a straight line
 
 output:
   --json FILE            also write the results as JSON (atomically)
@@ -97,11 +100,11 @@ output:
 )";
 
 struct EvalArgs {
-  std::string traj, gt, relations, loop_log, map, gt_map, json;
+  std::string traj, gt, relations, loop_log, map, gt_map, json, view_path;
   std::optional<std::size_t> loop_early, loop_late;
   bool align = false;
   std::optional<double> tolerance_s, rpe_delta_s, rpe_delta_m, max_relation_dt_s;
-  std::optional<double> resolution_m, map_resolution_m, gt_resolution_m;
+  std::optional<double> resolution_m, map_resolution_m, gt_resolution_m, view_range_m;
   std::optional<std::pair<double, double>> map_origin_m, gt_origin_m, gt_start_m;
 };
 
@@ -197,6 +200,10 @@ EvalArgs parseArgs(const Args& args, bool& help) {
       a.gt_origin_m = point();
     } else if (opt == "--gt-start") {
       a.gt_start_m = point();
+    } else if (opt == "--view-path") {
+      a.view_path = value("a TUM file");
+    } else if (opt == "--view-range") {
+      a.view_range_m = requirePositive(opt, number("metres"));
     } else if (opt.rfind("-", 0) == 0) {
       throw UserError("unknown option '" + opt + "' (see 'dpslam eval --help')");
     } else {
@@ -225,9 +232,12 @@ EvalArgs parseArgs(const Args& args, bool& help) {
   if (a.relations.empty() && a.max_relation_dt_s)
     throw UserError("--max-relation-dt needs --relations");
   if (!map_mode && (a.resolution_m || a.map_resolution_m || a.gt_resolution_m || a.map_origin_m ||
-                    a.gt_origin_m || a.gt_start_m))
+                    a.gt_origin_m || a.gt_start_m || !a.view_path.empty() || a.view_range_m))
     throw UserError(
-        "--resolution, --map-resolution, --gt-resolution, the origins and --gt-start need --map");
+        "--resolution, --map-resolution, --gt-resolution, the origins, --gt-start, --view-path "
+        "and --view-range need --map");
+  if (a.view_path.empty() != !a.view_range_m)
+    throw UserError("--view-path and --view-range must be given together");
   if (map_mode && (a.map_origin_m || a.gt_origin_m) &&
       !(a.resolution_m || (a.map_resolution_m && a.gt_resolution_m)))
     throw UserError("--map-origin/--gt-origin need the resolution of both images (--resolution)");
@@ -471,7 +481,10 @@ Json evalMap(const EvalArgs& a) {
   if (a.gt_start_m && reach.empty())
     throw UserError("--gt-start " + Json::number(a.gt_start_m->first) + " " +
                     Json::number(a.gt_start_m->second) + ": not a free cell of " + a.gt_map);
-  const MapScore s = compareMaps(est, gt, reach);
+  std::vector<uint8_t> in_view;
+  if (a.view_range_m)
+    in_view = wallsInView(gt, posesOf(readTrajectoryFile(a.view_path).poses), *a.view_range_m);
+  const MapScore s = compareMaps(est, gt, reach, in_view);
   std::printf("map %s (%dx%d) vs ground truth %s (%dx%d)\n", a.map.c_str(), est.width, est.height,
               a.gt_map.c_str(), gt.width, gt.height);
   std::printf("  cells known in both      %zu of %zu (gt known %zu, map known %zu)\n", s.known_both,
@@ -482,7 +495,10 @@ Json evalMap(const EvalArgs& a) {
   std::printf("  occupied recall          %s (%zu of %zu)\n", fmt(s.recall).c_str(),
               s.true_occupied, s.true_occupied + s.missed_occupied);
   std::printf("  walls recovered (1 cell) %s (%zu of %zu%s)\n", fmt(s.wall_recovery).c_str(),
-              s.walls_recovered, s.walls, s.walls_facing_start ? " facing the start's space" : "");
+              s.walls_recovered, s.walls,
+              s.walls_in_view        ? " in view of the path"
+              : s.walls_facing_start ? " facing the start's space"
+                                     : "");
   FreeOutsideScore outside;
   if (a.gt_start_m) {
     outside = freeSpaceOutside(est, gt, a.gt_start_m->first, a.gt_start_m->second);
@@ -512,7 +528,8 @@ Json evalMap(const EvalArgs& a) {
       .set("walls", s.walls)
       .set("walls_recovered", s.walls_recovered)
       .set("wall_recovery", s.wall_recovery)
-      .set("walls_facing_start", s.walls_facing_start);
+      .set("walls_facing_start", s.walls_facing_start)
+      .set("walls_in_view", s.walls_in_view);
   if (a.gt_start_m)
     j.set("gt_start_m", Json::array({a.gt_start_m->first, a.gt_start_m->second}))
         .set("free_outside", outside.outside)

@@ -11,6 +11,7 @@ namespace dpslam {
 namespace {
 
 constexpr double kRadToDeg = 57.295779513082320876798;  // 180 / pi
+constexpr double kPi = 3.14159265358979323846;
 
 /// Indices of `poses` sorted by timestamp, and the sorted timestamps.
 struct TimeIndex {
@@ -235,9 +236,10 @@ RelationsResult computeRelationsError(const std::vector<StampedPose>& traj,
 }
 
 MapScore compareMaps(const OccupancyImage& est, const OccupancyImage& gt,
-                     const std::vector<uint8_t>& reach) {
+                     const std::vector<uint8_t>& reach, const std::vector<uint8_t>& in_view) {
   MapScore s;
   s.walls_facing_start = !reach.empty();
+  s.walls_in_view = !in_view.empty();
   const auto faces = [&](int c, int r) {
     if (c < 0 || r < 0 || c >= gt.width || r >= gt.height) return false;
     const std::size_t i = static_cast<std::size_t>(r) * static_cast<std::size_t>(gt.width) +
@@ -271,6 +273,10 @@ MapScore compareMaps(const OccupancyImage& est, const OccupancyImage& gt,
       if (g != CellState::Occupied) continue;
       const bool wall = faces(c - 1, r) || faces(c + 1, r) || faces(c, r - 1) || faces(c, r + 1);
       if (!wall) continue;
+      if (!in_view.empty() &&
+          !in_view[static_cast<std::size_t>(r) * static_cast<std::size_t>(gt.width) +
+                   static_cast<std::size_t>(c)])
+        continue;
       ++s.walls;
       bool found = false;
       for (int dr = -1; dr <= 1 && !found; ++dr)
@@ -310,6 +316,40 @@ std::vector<uint8_t> reachableFree(const OccupancyImage& gt, double x_m, double 
     }
   }
   return reach;
+}
+
+std::vector<uint8_t> wallsInView(const OccupancyImage& gt, const std::vector<dpmap::Pose2>& poses,
+                                 double range_m) {
+  std::vector<uint8_t> seen(gt.cells.size(), 0);
+  if (!(range_m > 0) || !std::isfinite(range_m)) return seen;
+  const double step = gt.resolution_m / 4;
+  const int rays = 1440;  // every quarter degree: 1.7 cm apart at 4 m
+  const dpmap::Pose2* last = nullptr;
+  for (const dpmap::Pose2& p : poses) {
+    if (!p.isFinite()) continue;
+    if (last && std::hypot(p.x_m - last->x_m, p.y_m - last->y_m) < gt.resolution_m) continue;
+    last = &p;
+    for (int k = 0; k < rays; ++k) {
+      const double a = 2 * kPi * k / rays, dx = std::cos(a), dy = std::sin(a);
+      for (double u = 0;; u += step) {  // up to the range itself
+        const double t = std::min(u, range_m);
+        const double x = p.x_m + t * dx, y = p.y_m + t * dy;
+        const int col = static_cast<int>(std::floor((x - gt.origin_x_m) / gt.resolution_m));
+        const int row =
+            gt.height - 1 - static_cast<int>(std::floor((y - gt.origin_y_m) / gt.resolution_m));
+        const CellState c = gt.at(col, row);
+        if (c == CellState::Free) {
+          if (t >= range_m) break;
+          continue;
+        }
+        if (c == CellState::Occupied)
+          seen[static_cast<std::size_t>(row) * static_cast<std::size_t>(gt.width) +
+               static_cast<std::size_t>(col)] = 1;
+        break;
+      }
+    }
+  }
+  return seen;
 }
 
 FreeOutsideScore freeSpaceOutside(const OccupancyImage& est, const OccupancyImage& gt,

@@ -169,6 +169,9 @@ struct MapScore {
   /// not the far side of a building's outer wall). Recovered: the estimated map has an
   /// occupied cell within one of its cells (3×3 block) of the wall cell's centre.
   bool walls_facing_start = false;
+  /// With the cells in view given (wallsInView), only the walls among them: a run that saw
+  /// part of a world is scored on that part.
+  bool walls_in_view = false;
   std::size_t walls = 0;
   std::size_t walls_recovered = 0;
   double wall_recovery = ErrorStats::kNaN;  ///< walls_recovered / walls
@@ -178,10 +181,17 @@ struct MapScore {
 /// cell of the world point `x_m, y_m`; empty when that cell is not free.
 std::vector<uint8_t> reachableFree(const OccupancyImage& gt, double x_m, double y_m);
 
+/// The ground truth's occupied cells (row-major, 1 = in view) that a sensor of `range_m` at
+/// one of `poses` (world frame, every direction) sees first along a straight line through
+/// free cells: the walls a run along that path could have mapped.
+std::vector<uint8_t> wallsInView(const OccupancyImage& gt, const std::vector<dpmap::Pose2>& poses,
+                                 double range_m);
+
 /// `reach`: reachableFree() from the robot's start, or empty (walls: every occupied cell with
-/// a free 4-neighbour).
+/// a free 4-neighbour). `in_view`: wallsInView(), or empty (no restriction).
 MapScore compareMaps(const OccupancyImage& est, const OccupancyImage& gt,
-                     const std::vector<uint8_t>& reach = {});
+                     const std::vector<uint8_t>& reach = {},
+                     const std::vector<uint8_t>& in_view = {});
 
 /// Free space the estimated map claims where the robot could not have seen any: its free cells
 /// whose centre lies in an occupied ground-truth cell, outside the ground-truth image, or in

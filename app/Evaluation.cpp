@@ -109,7 +109,8 @@ MapPlacement readMapYaml(const std::string& path) {
 }
 
 RunMetrics evaluateRun(const std::vector<StampedPose>& traj, const GroundTruth& gt,
-                       const std::string& map_png, const std::string& map_yaml) {
+                       const std::string& map_png, const std::string& map_yaml,
+                       double view_range_m) {
   RunMetrics m;
   m.poses = traj.size();
   if (traj.empty()) throw UserError("the trajectory is empty");
@@ -177,11 +178,17 @@ RunMetrics evaluateRun(const std::vector<StampedPose>& traj, const GroundTruth& 
     const OccupancyImage ref =
         readOccupancyPng(gt.map, gt.map_resolution_m, gt.map_origin_x_m, gt.map_origin_y_m);
     dpmap::Pose2 start = traj.front().pose;
+    std::vector<dpmap::Pose2> path;  // the ground truth over the run's time span
     if (!gt.trajectory.empty()) {
       const auto g = readTrajectoryFile(gt.trajectory).poses;
       if (!g.empty()) start = g.front().pose;
+      for (const StampedPose& q : g)
+        if (q.t_s <= traj.back().t_s + gt.tolerance_s) path.push_back(q.pose);
     }
-    m.map = compareMaps(est, ref, reachableFree(ref, start.x_m, start.y_m));
+    const std::vector<uint8_t> in_view = view_range_m > 0 && !path.empty()
+                                             ? wallsInView(ref, path, view_range_m)
+                                             : std::vector<uint8_t>{};
+    m.map = compareMaps(est, ref, reachableFree(ref, start.x_m, start.y_m), in_view);
     m.has_map_score = true;
     m.free_outside = freeSpaceOutside(est, ref, start.x_m, start.y_m);
   }

@@ -72,8 +72,11 @@ struct RunMetrics {
 
 /// Scores `traj` (and the map PNG with its map.yaml, if `map_png` is given and the ground
 /// truth has a map). Throws UserError when nothing of the trajectory matches the ground truth.
+/// `view_range_m` > 0 (the sensor's range) with a ground-truth trajectory: the walls scored are
+/// those in view of the ground truth's path up to the end of `traj` (wallsInView).
 RunMetrics evaluateRun(const std::vector<StampedPose>& traj, const GroundTruth& gt,
-                       const std::string& map_png = "", const std::string& map_yaml = "");
+                       const std::string& map_png = "", const std::string& map_yaml = "",
+                       double view_range_m = 0);
 
 /// Resolution and lower-left origin of a ROS map_server YAML as written by writePgmYaml.
 struct MapPlacement {

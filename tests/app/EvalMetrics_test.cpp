@@ -357,5 +357,40 @@ TEST(EvalMetrics, WallsFacingTheStartLeaveOutTheFarSideOfAWall) {
   EXPECT_TRUE(reachableFree(gt, 1.5, 1.5).empty());
 }
 
+TEST(EvalMetrics, WallsInViewAreTheOnesAPathCouldSee) {
+  // Two rooms side by side (x in [1, 4) and [5, 8)), 1 m cells, a wall between them.
+  const auto gt = grid({"#########",  //
+                        "#...#...#",  //
+                        "#...#...#",  //
+                        "#...#...#",  //
+                        "#########"});
+  const std::vector<uint8_t> all = reachableFree(gt, 2.5, 2.5);
+  // From the left room's centre with a long range: its own 12 faces (the corners are hit
+  // too, along the diagonals, but have no free 4-neighbour), never the right room's.
+  const std::vector<uint8_t> left = wallsInView(gt, {{2.5, 2.5, 0}}, 10.0);
+  ASSERT_EQ(left.size(), gt.cells.size());
+  const MapScore seen = compareMaps(gt, gt, all, left);
+  EXPECT_TRUE(seen.walls_in_view);
+  EXPECT_EQ(seen.walls, 12u);
+  EXPECT_EQ(compareMaps(gt, gt, all).walls, 12u);  // the right room is not reachable either
+  // The right room's faces are in view from there; the wall between the rooms faces both.
+  const std::vector<uint8_t> right = wallsInView(gt, {{6.5, 2.5, 0}}, 10.0);
+  EXPECT_EQ(compareMaps(gt, gt, {}, right).walls, 12u);
+  EXPECT_EQ(compareMaps(gt, gt, {}, wallsInView(gt, {{2.5, 2.5, 0}, {6.5, 2.5, 0}}, 10.0)).walls,
+            21u);
+  // A range of 1.55 m from the left room's centre reaches the middle cell of each side only
+  // (1.5 m away; the others are 1.58 m).
+  EXPECT_EQ(compareMaps(gt, gt, all, wallsInView(gt, {{2.5, 2.5, 0}}, 1.55)).walls, 4u);
+  EXPECT_EQ(compareMaps(gt, gt, all, wallsInView(gt, {{2.5, 2.5, 0}}, 1.4)).walls, 0u);
+  // An estimate holding the left wall only: its 3 faces and, within one cell, the first
+  // faces of the top and bottom walls.
+  const auto est = grid({"?????????",  //
+                         "#????????",  //
+                         "#????????",  //
+                         "#????????",  //
+                         "?????????"});
+  EXPECT_EQ(compareMaps(est, gt, all, left).walls_recovered, 5u);  // + (1, 0) and (1, 4)
+}
+
 }  // namespace
 }  // namespace dpslam
