@@ -19,6 +19,9 @@ using Points = std::vector<Eigen::Vector2f>;
 
 constexpr double kTurnTravelM = 0.2;  ///< a radian turned counts as this much travel
 constexpr int kCoarse = 4;            ///< the coarse grid's cell is this many fine cells
+/// A reference cut short by the path's ends is used if it saw this share of the query.
+constexpr double kMinCovered = 0.95;
+constexpr double kViewSpacingM = 0.25;  ///< the reference's viewpoints for that test
 
 /// Distance along the path at each step.
 std::vector<double> arcLengths(const std::vector<Pose2>& path) {
@@ -261,6 +264,7 @@ class LoopCloser {
     for (const std::size_t s : kf_)
       short_.push_back(multiscan(path, points, arc_, s, o.query_half_length_m, 2 * o.cell_m));
     fields_.resize(kf_.size());
+    views_.resize(kf_.size());
   }
 
   PathLoopClosureResult run() {
@@ -314,13 +318,63 @@ class LoopCloser {
     return arc_[kf_[k]] >= half && arc_.back() - arc_[kf_[k]] >= half;
   }
   /// Whether keyframes i < j can be matched, and whether i's short multiscan goes inside j's
-  /// long one (the path's start cuts i's short) rather than j's inside i's.
+  /// long one (the path's start cuts i's short) rather than j's inside i's. Where the path's
+  /// ends cut both ways (a loop that closes near the start of the log and near its end), a
+  /// cut reference is still used if it saw the whole query: nearly all the query's readings,
+  /// placed by the current estimate, lie within the reference's reading range of its path.
   std::pair<bool, bool> orientation(std::size_t i, std::size_t j) const {
     if (whole(i, o_.multiscan_half_length_m) && whole(j, o_.query_half_length_m))
       return {true, false};
     if (whole(j, o_.multiscan_half_length_m) && whole(i, o_.query_half_length_m))
       return {true, true};
+    const Pose2 j_in_i = graph_.poses()[i].between(graph_.poses()[j]);
+    if (covered(i, short_[j], j_in_i)) return {true, false};
+    if (covered(j, short_[i], graph_.poses()[j].between(graph_.poses()[i]))) return {true, true};
     return {false, false};
+  }
+
+  /// Whether keyframe `ref`'s long multiscan saw `query`'s readings at `pose` (in ref's frame).
+  bool covered(std::size_t ref, const Points& query, const Pose2& pose) const {
+    const View& v = view(ref);
+    if (query.empty() || v.sensors.empty()) return false;
+    const float c = static_cast<float>(std::cos(pose.theta_rad));
+    const float sn = static_cast<float>(std::sin(pose.theta_rad));
+    const float r2 = v.reach_m * v.reach_m;
+    std::size_t inside = 0;
+    for (const Eigen::Vector2f& q : query) {
+      const Eigen::Vector2f p(static_cast<float>(pose.x_m) + c * q.x() - sn * q.y(),
+                              static_cast<float>(pose.y_m) + sn * q.x() + c * q.y());
+      for (const Eigen::Vector2f& at : v.sensors)
+        if ((p - at).squaredNorm() <= r2) {
+          ++inside;
+          break;
+        }
+    }
+    return static_cast<double>(inside) >= kMinCovered * static_cast<double>(query.size());
+  }
+
+  /// Where keyframe k's long multiscan was read from (its steps' poses in k's frame, one per
+  /// kViewSpacingM of path) and how far its readings reached.
+  struct View {
+    Points sensors;
+    float reach_m = 0;
+  };
+  const View& view(std::size_t k) const {
+    if (!views_[k]) {
+      auto v = std::make_unique<View>();
+      const std::size_t s = kf_[k];
+      double last = -1e9;
+      for (std::size_t t = 0; t < path_.size(); ++t) {
+        if (std::abs(arc_[t] - arc_[s]) > o_.multiscan_half_length_m) continue;
+        for (const Eigen::Vector2f& q : points_[t]) v->reach_m = std::max(v->reach_m, q.norm());
+        if (arc_[t] - last < kViewSpacingM) continue;
+        last = arc_[t];
+        const Pose2 rel = path_[s].between(path_[t]);
+        v->sensors.emplace_back(static_cast<float>(rel.x_m), static_cast<float>(rel.y_m));
+      }
+      views_[k] = std::move(v);
+    }
+    return *views_[k];
   }
   bool matchable(std::size_t k) const { return short_[k].size() >= o_.min_points; }
 
@@ -387,6 +441,7 @@ class LoopCloser {
   const std::vector<std::size_t> kf_;
   std::vector<Points> short_;  ///< each keyframe's short multiscan
   std::vector<std::unique_ptr<MatchField>> fields_;
+  mutable std::vector<std::unique_ptr<View>> views_;
   PoseGraph2D graph_;
   std::vector<std::size_t> closures_;  ///< edge indices
   double last_closure_arc_ = 0;

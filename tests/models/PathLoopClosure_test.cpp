@@ -104,6 +104,26 @@ TEST(PathLoopClosure, ClosingTheRingTakesOutMostOfTheDrift) {
   EXPECT_LT(after, 0.25 * before) << "before " << before << " m, after " << after << " m";
 }
 
+TEST(PathLoopClosure, ALoopThatClosesAsTheLogEndsIsClosed) {
+  // Round the ring (39.2 m) and 1.5 m on: the path's start cuts the first keyframes' long
+  // multiscans and its end the last ones', so the matches need the references that saw the
+  // whole query. (Requiring whole references: RMSE 1.37 -> 0.30 m from 2 closures, the end
+  // 1.98 -> 0.12 m; with them 0.035 m and 0.025 m.)
+  const OccupancyWorld world = ringCorridor();
+  const std::vector<Pose2> truth = route(40.7);
+  const std::vector<Pose2> path = drifted(truth, 0.006);
+  const auto result = closeLoops(path, readings(world, truth));
+  ASSERT_EQ(result.poses.size(), path.size());
+  const auto endError = [&](const std::vector<Pose2>& p) {
+    return std::hypot(p.back().x_m - truth.back().x_m, p.back().y_m - truth.back().y_m);
+  };
+  const double before = endError(path), after = endError(result.poses);
+  EXPECT_GT(before, 1.0);
+  EXPECT_GE(result.closures_accepted - result.closures_dropped, 1u);
+  EXPECT_LT(after, 0.04 * before) << "before " << before << " m, after " << after << " m";
+  EXPECT_LT(rmse(result.poses, truth), 0.1 * rmse(path, truth));
+}
+
 TEST(PathLoopClosure, APathThatNeverComesBackIsLeftAsItIs) {
   const OccupancyWorld world = ringCorridor();
   const std::vector<Pose2> truth = route(30);
