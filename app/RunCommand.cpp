@@ -1,10 +1,8 @@
 // dpslam run CONFIG.ini [--set SECTION.key=value]... [--out DIR]
 //
-// Reads a log, runs DP-SLAM over it and writes the map, the trajectories and the statistics.
-// The loop below is the whole job: for every step, turn the odometry into an increment, bind
-// the step's scan to the sensor model and hand both to ParticleFilter::processStep.
+// Reads a log, runs DP-SLAM over it (app/RunPasses.h: the calibration passes, the last pass,
+// the loop closure) and writes the map, the trajectories and the statistics.
 
-#include "app/CalibrationPasses.h"
 #include "app/CommandArgs.h"
 #include "app/Commands.h"
 #include "app/Config.h"
@@ -14,18 +12,14 @@
 #include "app/MapWriters.h"
 #include "app/ProcStatus.h"
 #include "app/RunLimits.h"
-#include "app/RunModes.h"
 #include "app/RunOutputs.h"
+#include "app/RunPasses.h"
 #include "app/RunSupport.h"
 #include "app/Signals.h"
 #include "app/SimplemapWriter.h"
 #include "app/SimulateConfig.h"
 #include "app/TrajectoryIO.h"
 #include "app/UpdateSteps.h"
-#include "dpmap/ParticleFilter.h"
-#include "models/OdometryErrorModel.h"
-#include "models/PathLoopClosure.h"
-#include "models/SensorModels.h"
 
 #include <algorithm>
 #include <chrono>
@@ -33,8 +27,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <functional>
-#include <memory>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -74,117 +66,6 @@ Config sections: [input] [filter] [motion] [sensor] [loop_closure] [output] [lim
 [filter] mode = hierarchical [hierarchy] [high_sensor]; see config/default.ini, which
 documents every key. Relative paths in [input] are relative to the config file's folder.
 )";
-
-/// Each step's readings with an echo, as points in the robot frame.
-std::vector<std::vector<Eigen::Vector2f>> scanPoints(const Log& log, const RunSettings& s) {
-  std::vector<std::vector<Eigen::Vector2f>> points(log.steps.size());
-  RunCounters unused;
-  for (std::size_t t = 0; t < log.steps.size(); ++t)
-    for (const models::RangeBeam& b : toScan(log.steps[t], s, unused).beams)
-      if (!b.no_return) {
-        const dpmap::Pose2 end = b.origin.compose({b.range_m, 0, 0});
-        points[t].emplace_back(static_cast<float>(end.x_m), static_cast<float>(end.y_m));
-      }
-  return points;
-}
-
-/// `s` with one particle and one proposal in flat mode: the map written along a given path.
-RunSettings singleParticle(const RunSettings& s) {
-  RunSettings one = s;
-  one.filter.particles = 1;
-  one.filter.proposals_per_particle = 1;
-  one.filter.prescore_keep = 0;
-  one.mode = "flat";
-  return one;
-}
-
-Json loopClosureSummary(const models::PathLoopClosureResult& closed) {
-  Json lc = Json::object();
-  lc.set("keyframes", closed.keyframes);
-  lc.set("matches_tried", closed.matches_tried);
-  lc.set("closures_accepted", closed.closures_accepted);
-  lc.set("closures_dropped", closed.closures_dropped);
-  lc.set("applied", closed.closures_accepted > closed.closures_dropped);
-  return lc;
-}
-
-/// A sensor model kept inside the map bounds (app/RunLimits.h), owning the model it wraps.
-template <class Cell>
-class OwnedBoundedModel final : public dpmap::SensorModel<Cell> {
- public:
-  OwnedBoundedModel(std::unique_ptr<dpmap::SensorModel<Cell>> inner, MapBounds& bounds)
-      : inner_(std::move(inner)), bounded_(*inner_, bounds) {}
-  double logLikelihood(const dpmap::Pose2& pose, const dpmap::MapView<Cell>& map) const override {
-    return bounded_.logLikelihood(pose, map);
-  }
-  double quickLogLikelihood(const dpmap::Pose2& pose,
-                            const dpmap::MapView<Cell>& map) const override {
-    return bounded_.quickLogLikelihood(pose, map);
-  }
-  void insert(const dpmap::Pose2& pose, dpmap::MapUpdate<Cell>& map) const override {
-    bounded_.insert(pose, map);
-  }
-  bool insertsDeltas() const override { return bounded_.insertsDeltas(); }
-
- private:
-  std::unique_ptr<dpmap::SensorModel<Cell>> inner_;
-  BoundedSensorModel<Cell> bounded_;
-};
-
-template <class Cell>
-RunOutput runMode(const RunSettings& s, const Log& log, const dpmap::MotionModel& motion,
-                  const SensorFactory<Cell>& make_sensor, MapBounds& bounds, Progress& progress,
-                  const std::function<void(const std::string&)>& write_stats) {
-  const double no_return_trace_m =
-      SensorSettings::of(s.sensor_model, 0.0, s.sensor_opts.penetration.no_return_trace_m,
-                         s.sensor_opts.cone.no_return_free_m);
-  // The memory check keeps room for one more step (as much as the most a step took so far)
-  // and for the map export, so that a run stopped at the limit can still write its map.
-  double rss_mb = residentMegabytes(), step_growth_mb = 0;
-  RunHooks hooks;
-  hooks.before_step = [&](std::size_t t, const std::vector<dpmap::Particle>& particles,
-                          const dpmap::Pose2& u, const models::RangeScanData& scan) {
-    if (StopSignals::received() != 0) return std::string("signal");
-    const std::string at = log.path + ": step " + std::to_string(log.sourceStep(t)) + ": ";
-    const double limit_mb = s.limits.max_memory_mb;
-    if (rss_mb > limit_mb)
-      return at + "the run uses " + megabytes(rss_mb) +
-             ", more than [limits] max_memory_mb = " + megabytes(limit_mb);
-    const double export_mb = exportMemoryMb(bounds, s.export_resolution_m);
-    if (rss_mb + step_growth_mb + export_mb > limit_mb)
-      return at + "the run uses " + megabytes(rss_mb) + ";" +
-             (step_growth_mb > 0 ? " one more step (up to " + megabytes(step_growth_mb) +
-                                       ", the most a step took so far) and"
-                                 : "") +
-             " the map export (" + megabytes(export_mb) +
-             ") would take it over [limits] max_memory_mb = " + megabytes(limit_mb);
-    const double reach_m = scanReach(scan, no_return_trace_m);
-    const std::string why = bounds.checkStep(particles, u, reach_m);
-    bounds.beginStep(reach_m);  // the motion model's proposals are checked against it too
-    return why.empty() ? why : at + why;
-  };
-  hooks.on_step = [&](std::size_t done) {
-    const double now_mb = residentMegabytes();
-    // The first step's growth includes the filter's own set-up: not a step's.
-    if (done > 1) step_growth_mb = std::max(step_growth_mb, now_mb - rss_mb);
-    rss_mb = now_mb;
-    progress.update(done);
-  };
-  hooks.before_export = [&] {
-    return exportMemoryProblem(bounds, s.export_resolution_m, s.limits, residentMegabytes());
-  };
-  hooks.write_stats = write_stats;
-  const SensorFactory<Cell> bounded = [&](const models::RangeScanData& scan, bool high) {
-    return std::unique_ptr<dpmap::SensorModel<Cell>>(
-        std::make_unique<OwnedBoundedModel<Cell>>(make_sensor(scan, high), bounds));
-  };
-  const BoundedMotionModel bounded_motion(motion, bounds);
-  RunOutput r = s.mode == "hierarchical"
-                    ? runHierarchical<Cell>(s, log, bounded_motion, bounded, hooks)
-                    : runFlat<Cell>(s, log, bounded_motion, bounded, hooks);
-  progress.finish();
-  return r;
-}
 
 /// The map files, all refused together when the map cannot be exported.
 const char* const kMapFiles[] = {"map.png", "map_path.png", "map.gridmap.gz", "map.simplemap",
@@ -361,88 +242,8 @@ int runCommand(const Args& args) {
     // stats.csv grows by a row per step: streamed to its temporary, renamed with the others.
     StreamingOutputFile stats((fs::path(s.out_dir) / "stats.csv").string());
     StopSignals::removeOnAbort(stats.tempPath());
-    // One run of the filter over `pass_log`, its stats rows to `write_stats`.
-    const auto runPassWith = [&](const RunSettings& ps, const dpmap::MotionModel& motion,
-                                 const Log& pass_log, Progress& pass_progress,
-                                 const std::function<void(const std::string&)>& write_stats) {
-      RunOutput out;
-      if (ps.sensor_model == SensorModelKind::kThesisBinary) {
-        out = runMode<dpmap::BinaryCell>(
-            ps, pass_log, motion,
-            [&](const models::RangeScanData& scan,
-                bool high) -> std::unique_ptr<dpmap::SensorModel<dpmap::BinaryCell>> {
-              return std::make_unique<models::ThesisBinarySonarModel>(
-                  high ? ps.high_sensor_opts.thesis : ps.sensor_opts.thesis, scan);
-            },
-            bounds, pass_progress, write_stats);
-      } else {
-        out = runMode<dpmap::PenetrationCell>(
-            ps, pass_log, motion,
-            [&](const models::RangeScanData& scan,
-                bool high) -> std::unique_ptr<dpmap::SensorModel<dpmap::PenetrationCell>> {
-              if (ps.sensor_model == SensorModelKind::kSonarCone)
-                return std::make_unique<models::SonarConeModel>(
-                    high ? ps.high_sensor_opts.cone : ps.sensor_opts.cone, scan);
-              return std::make_unique<models::PenetrationModel>(
-                  high ? ps.high_sensor_opts.penetration : ps.sensor_opts.penetration, scan);
-            },
-            bounds, pass_progress, write_stats);
-      }
-      return out;
-    };
-    const auto runPass = [&](const Log& pass_log, Progress& pass_progress,
-                             const std::function<void(const std::string&)>& write_stats) {
-      return runPassWith(s, *setup.motion, pass_log, pass_progress, write_stats);
-    };
-    // [filter] calibration_passes: the runs before the last fit the odometry's systematic
-    // errors to their paths; the last runs on the odometry corrected by the fit.
-    const std::vector<dpmap::Pose2> raw_odometry = odometryPoses(run_log);
-    models::OdometryBias bias;
-    std::size_t passes_run = 0;
-    bool stopped = false;
-    while (!stopped && passes_run + 1 < s.calibration_passes) {
-      Progress first_progress(run_log.steps.size(), s.progress);
-      RunOutput pass = runPass(run_log, first_progress, [](const std::string&) {});
-      ++passes_run;
-      stopped = pass.steps_done < run_log.steps.size();
-      if (stopped) {  // a signal or a limit: this pass is the result
-        r = std::move(pass);
-      } else {
-        bias = fitToPath(run_log, raw_odometry, pass.smoothed);
-        setOdometryPoses(run_log, models::correctedOdometry(raw_odometry, bias));
-      }
-    }
-    if (!stopped) {
-      r = runPass(run_log, progress, [&](const std::string& text) { stats.write(text); });
-      ++passes_run;
-    }
-    // [loop_closure]: the path straightened by its matched multiscans, and the map written
-    // again along it by one particle that follows it exactly.
-    if (!stopped && s.loop_closure && r.steps_done == run_log.steps.size()) {
-      const models::PathLoopClosureResult closed =
-          models::closeLoops(posesOf(r.smoothed), scanPoints(run_log, s), s.loop_closure_opts);
-      if (closed.closures_accepted > closed.closures_dropped) {
-        setOdometryPoses(run_log, closed.poses);
-        Progress map_progress(run_log.steps.size(), s.progress);
-        const models::OdometryErrorModel exact(models::OdometryErrorOptions{0, 0, 0, 0, 0, 0});
-        RunOutput mapped =
-            runPassWith(singleParticle(s), exact, run_log, map_progress, [](const std::string&) {});
-        if (mapped.steps_done == run_log.steps.size()) {
-          r.smoothed = std::move(mapped.smoothed);
-          r.grid = std::move(mapped.grid);
-          r.export_refused = std::move(mapped.export_refused);
-          r.wall_s += mapped.wall_s;
-          r.cpu_s += mapped.cpu_s;
-        }
-      }
-      r.summary.set("loop_closure", loopClosureSummary(closed));
-    }
-    setOdometryPoses(run_log, raw_odometry);  // the outputs show the odometry as read
-    Json calibration = Json::object();
-    calibration.set("passes", passes_run);
-    calibration.set("rot_per_rad", bias.rot_per_rad);
-    calibration.set("drift_rad_per_m", bias.drift_rad_per_m);
-    r.summary.set("odometry_calibration", calibration);
+    r = runPasses(s, *setup.motion, run_log, bounds, progress,
+                  [&](const std::string& text) { stats.write(text); });
     r.summary.set("filter_steps", r.steps_done);
     r.summary.set("update_min_travel_m", s.updates.min_travel_m);
     r.summary.set("update_min_rotation_rad", s.updates.min_rotation_rad);
