@@ -39,6 +39,7 @@ RunSettings singleParticle(const RunSettings& s) {
   one.filter.proposals_per_particle = 1;
   one.filter.prescore_keep = 0;
   one.mode = "flat";
+  one.sensor_opts.cone.arc_posterior = true;
   return one;
 }
 
@@ -162,24 +163,24 @@ RunOutput runFilterPass(const RunSettings& ps, const dpmap::MotionModel& motion,
 }
 
 /// [loop_closure]: the path straightened by its matched multiscans, and the map written again
-/// along it by one particle that follows it exactly. `r` is the last pass, over all of
-/// `run_log`; `run_log`'s odometry is left on the straightened path.
+/// along it (or along the filter's path, if no closure held) by one particle that follows it
+/// exactly, each reading's arc shared by the cells' posteriors (SonarConeOptions::
+/// arc_posterior). `r` is the last pass, over all of `run_log`; `run_log`'s odometry is left
+/// on the path.
 void closeLoopsAndRemap(const RunSettings& s, Log& run_log, MapBounds& bounds, RunOutput& r) {
   const models::PathLoopClosureResult closed =
       models::closeLoops(posesOf(r.smoothed), scanPoints(run_log, s), s.loop_closure_opts);
-  if (closed.closures_accepted > closed.closures_dropped) {
-    setOdometryPoses(run_log, closed.poses);
-    Progress map_progress(run_log.steps.size(), s.progress);
-    const models::OdometryErrorModel exact(models::OdometryErrorOptions{0, 0, 0, 0, 0, 0});
-    RunOutput mapped = runFilterPass(singleParticle(s), exact, run_log, bounds, map_progress,
-                                     [](const std::string&) {});
-    if (mapped.steps_done == run_log.steps.size()) {
-      r.smoothed = std::move(mapped.smoothed);
-      r.grid = std::move(mapped.grid);
-      r.export_refused = std::move(mapped.export_refused);
-      r.wall_s += mapped.wall_s;
-      r.cpu_s += mapped.cpu_s;
-    }
+  setOdometryPoses(run_log, closed.poses);
+  Progress map_progress(run_log.steps.size(), s.progress);
+  const models::OdometryErrorModel exact(models::OdometryErrorOptions{0, 0, 0, 0, 0, 0});
+  RunOutput mapped = runFilterPass(singleParticle(s), exact, run_log, bounds, map_progress,
+                                   [](const std::string&) {});
+  if (mapped.steps_done == run_log.steps.size()) {
+    r.smoothed = std::move(mapped.smoothed);
+    r.grid = std::move(mapped.grid);
+    r.export_refused = std::move(mapped.export_refused);
+    r.wall_s += mapped.wall_s;
+    r.cpu_s += mapped.cpu_s;
   }
   r.summary.set("loop_closure", loopClosureSummary(closed));
 }

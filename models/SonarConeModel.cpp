@@ -12,6 +12,8 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 /// A cell that stops every ray crossing it has opacity 1 / crossing: P(stop) = 1 - 1/e.
 const double kStopAtCertain = 1.0 - std::exp(-1.0);
+/// arc_posterior: the prior that a cell the map does not know is a surface.
+constexpr double kUnknownSurfacePrior = 0.1;
 void require(bool ok, const std::string& what) {
   if (!ok) throw dpmap::InvalidArgument(what);
 }
@@ -235,12 +237,27 @@ void SonarConeModel::insert(const dpmap::Pose2& pose,
     // ray with its prior (Konolige 1997's use of the map to explain a reading). The stop a cell
     // gets is then first_i + (1 - first_i) w_i: a wall seen square-on soon stops every ray of
     // the arc, while a phantom on the arc keeps a share that readings crossing it clear.
-    double total = 0;
+    double total = 0, none = 1;
     for (ArcEnd& e : arc) {
       const dpmap::PenetrationCell* v = map.before(e.cell);
-      const double opacity = v && v->d_m > 0 ? v->h / v->d_m : o_.unknown_stop_per_m;
-      e.weight = std::min(1.0, (1.0 - std::exp(-e.length_m * opacity)) / kStopAtCertain);
+      const bool known = v && v->d_m > 0;
+      if (o_.arc_posterior && !known) {
+        e.weight = kUnknownSurfacePrior;
+      } else {
+        const double opacity = known ? v->h / v->d_m : o_.unknown_stop_per_m;
+        e.weight = std::min(1.0, (1.0 - std::exp(-e.length_m * opacity)) / kStopAtCertain);
+      }
       total += e.weight;
+      none *= 1.0 - e.weight;
+    }
+    if (o_.arc_posterior) {
+      for (ArcEnd& e : arc) {
+        Sum& sum = sums.at(e.cell);
+        sum.d_m += e.length_m;
+        sum.h += none < 1 ? std::min(1.0, e.weight / (1.0 - none))
+                          : 1.0 / static_cast<double>(arc.size());
+      }
+      continue;
     }
     for (ArcEnd& e : arc) {
       Sum& sum = sums.at(e.cell);

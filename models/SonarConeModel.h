@@ -49,6 +49,12 @@ struct SonarConeOptions {
   /// A reading more likely than this to be an outlier, given the particle's map, is not
   /// written into it (1: every reading is).
   double insert_max_outlier_posterior = 0.2;
+  /// How the arc's cells share a reading's stop. The filter: the ray that answered first,
+  /// drawn in proportion to each cell's prior, stopped for sure and every other ray with its
+  /// prior. A map written along a fixed path (a single exact particle after the loop
+  /// closure): each cell its posterior of being a surface given that one of the arc's cells
+  /// is, w_i / (1 - prod_j (1 - w_j)), with cells the map does not know at a prior of 0.1.
+  bool arc_posterior = false;
   void validate() const;
 };
 

@@ -127,12 +127,12 @@ TEST(SonarConeModel, SilenceIsNoEvidence) {
 
 /// Writes `times` readings of `range` from the origin along +x into the root of `map`.
 void insertReadings(dpmap::DPMap<dpmap::PenetrationCell>& map, dpmap::NodeId root, double range,
-                    int times) {
+                    int times, const SonarConeOptions& o = options()) {
   const RangeScanData scan = oneSonar(range);
   for (int i = 0; i < times; ++i) {
     {
       dpmap::NodeMapUpdate<dpmap::PenetrationCell> update(map, root);
-      SonarConeModel(options(), scan).insert({0, 0, 0}, update);
+      SonarConeModel(o, scan).insert({0, 0, 0}, update);
     }
     map.indexWrites();
   }
@@ -228,6 +228,55 @@ TEST(SonarConeModel, TheMapSaysWhichArcCellAnswered) {
   const dpmap::PenetrationCell* v = map.read(root, known);
   ASSERT_NE(v, nullptr);
   EXPECT_GT(v->h - 1.0f, 0.5f);
+}
+
+TEST(SonarConeModel, ArcPosteriorGivesTheStopToTheSurfaceTheMapKnows) {
+  // arc_posterior (the map written along a fixed path): a surface known on the arc explains
+  // the reading, so it takes the whole stop and the arc's unknown cells keep their prior.
+  SonarConeOptions o = options();
+  o.arc_posterior = true;
+  dpmap::DPMap<dpmap::PenetrationCell> map;
+  const dpmap::NodeId root = map.tree().addRoot({0, 0, 0});
+  const dpmap::GridGeometry grid{kRes};
+  const double a = 5 * kPi / 180;
+  const dpmap::CellIndex known = grid.cellOf(2.0 * std::cos(a), 2.0 * std::sin(a) + 0.001);
+  const dpmap::CellIndex other = grid.cellOf(2.0 * std::cos(-a), 2.0 * std::sin(-a) - 0.001);
+  {
+    dpmap::NodeMapUpdate<dpmap::PenetrationCell> update(map, root);
+    update.cell(known) = {0.02f, 1.0f};
+  }
+  insertReadings(map, root, 2.0, 1, o);
+  const dpmap::PenetrationCell* k = map.read(root, known);
+  const dpmap::PenetrationCell* u = map.read(root, other);
+  ASSERT_NE(k, nullptr);
+  ASSERT_NE(u, nullptr);
+  EXPECT_GT(k->h - 1.0f, 0.99f);  // w = 1: the posterior is 1
+  EXPECT_NEAR(u->h, 0.1f, 1e-6);  // 0.1 / (1 - 0) over each of the cell's rays
+  // Without a known surface, the arc's rays share it: 0.1 / (1 - 0.9^n) each, n the rays
+  // (about 20 at 2 m), 2.2 in all.
+  dpmap::DPMap<dpmap::PenetrationCell> fresh;
+  const dpmap::NodeId r2 = fresh.tree().addRoot({0, 0, 0});
+  insertReadings(fresh, r2, 2.0, 1, o);
+  double h = 0;
+  std::size_t arc = 0;
+  fresh.cells().forEachCell([&](dpmap::CellIndex c, const auto&) {
+    const dpmap::PenetrationCell* v = fresh.read(r2, c);
+    if (v && v->h > 0) {
+      h += v->h;
+      ++arc;
+    }
+  });
+  ASSERT_GE(arc, 15u);
+  EXPECT_GT(h, 1.0);  // at least one of them is a surface
+  EXPECT_LT(h, 3.0);
+  // Seen square-on again and again, every cell of the arc becomes a surface.
+  insertReadings(fresh, r2, 2.0, 30, o);
+  fresh.cells().forEachCell([&](dpmap::CellIndex c, const auto&) {
+    const dpmap::PenetrationCell* v = fresh.read(r2, c);
+    if (v && v->h > 0) {
+      EXPECT_GT(stopAcrossCell(*v), 0.5) << c.x << " " << c.y;
+    }
+  });
 }
 
 TEST(SonarConeModel, AReadingTheMapCallsAnOutlierIsNotWritten) {
