@@ -343,9 +343,9 @@ TEST(RunSlow, OfficeSonarHierarchicalNoWorseThanFlatWithTheSameParticles) {
 
 TEST(RunSlow, DefaultConfigOnTheTrackBeatsDeadReckoning) {
   // The README's first command: config/default.ini (the whole track, 1052 steps, 16 sonars,
-  // penetration model, 60 particles, weights tempered by likelihood_power = 0.1). Measured
-  // (2026-12-18, seed 1): ATE RMSE 0.098 m against dead reckoning's 0.292 m, 3.0x smaller
-  // (seeds 1-6: 0.081-0.130 m, mean 0.102 m; untempered 0.152-0.211 m, mean 0.180 m).
+  // sonar-cone model, 60 particles, likelihood_power = auto, loop closure). Measured (seed 1):
+  // ATE RMSE 0.042 m against dead reckoning's 0.292 m, 7.0x smaller (seeds 2, 3: 0.053,
+  // 0.047 m).
   const fs::path out = tempDir("default_track");
   const Result r = run(kDefault + " --set output.progress=off --out " + out.string(), out);
   ASSERT_EQ(r.code, 0) << r.err;
@@ -354,7 +354,7 @@ TEST(RunSlow, DefaultConfigOnTheTrackBeatsDeadReckoning) {
   const double slam = ateRmse(out / "trajectory.tum", gt);
   std::printf("track ATE RMSE: dead reckoning %.3f m, DP-SLAM (default.ini) %.3f m\n", dr, slam);
   EXPECT_NEAR(dr, 0.292, 0.005);
-  EXPECT_LT(slam, dr / 2.5);
+  EXPECT_LT(slam, dr / 5);
   fs::remove_all(out);
 }
 
