@@ -3,6 +3,7 @@
 /// not), CARMEN logs (.clf/.log, gzip or not) and DP-SLAM 0.1.1 logs.
 
 #include "app/Log.h"
+#include "app/TextFields.h"
 
 #include <cstddef>
 #include <string>
@@ -54,14 +55,7 @@ Log readLog(const std::string& path, const std::string& format, const LogReadOpt
 
 namespace dpslam::logio {
 
-/// Helpers shared by the text-log readers.
-/// Splits `line` at blanks (spaces, tabs) into `out` (views into `line`).
-void splitFields(std::string_view line, std::vector<std::string_view>& out);
-/// Parses the whole of `s` as a decimal number (locale-independent, exact as strtod).
-/// Returns false if `s` is not entirely a number. NaN and inf parse (callers check).
-bool parseNumber(std::string_view s, double& out);
-/// "PATH:LINE: " prefix for errors.
-std::string where(const std::string& path, std::size_t line);
+/// Helpers shared by the text-log readers (and app/TextFields.h).
 /// Called by the readers for every step they add: every 4096 steps, throws UserError naming
 /// `path` if the resident memory exceeds options.max_memory_mb.
 void checkMemory(const std::string& path, std::size_t steps, const LogReadOptions& options);

@@ -3,7 +3,7 @@
 #include "app/Config.h"
 #include "app/FileUtil.h"
 #include "app/Json.h"
-#include "app/LogReader.h"
+#include "app/TextFields.h"
 
 #include <cmath>
 #include <cstdio>
