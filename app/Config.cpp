@@ -253,6 +253,10 @@ void Config::applyOverride(const std::string& assignment, bool from_set) {
       throw UserError("--set " + quoted(assignment) + ": control character (byte " +
                       std::to_string(static_cast<unsigned char>(ch)) +
                       "): a config value is one line");
+  // Refused in a file (fromText), so refused here: the effective config.ini must read back.
+  if (assignment.find("$eval{") != std::string::npos)
+    throw UserError("--set " + quoted(assignment.substr(0, 120)) +
+                    ": $eval{...} expressions are not supported in dpslam configs");
   const std::string section = trim(assignment.substr(0, dot));
   const std::string key = trim(assignment.substr(dot + 1, eq - dot - 1));
   const std::string value = trim(assignment.substr(eq + 1));

@@ -111,6 +111,22 @@ TEST(ConfigHardening, ValueEndingInABackslashBeforeACommentIsRefused) {
   }
 }
 
+TEST(ConfigHardening, SetValueWithAnEvalExpressionIsRefused) {
+  // regressions/set/eval-expression-in-a-value (found by CI's fuzz run, 2026-12-24): a
+  // `$eval{` in a --set value was accepted and written into the effective config.ini, which
+  // fromText then refused (as it refuses $eval{...} in any config file).
+  Config c = Config::fromText("[input]\nlog = x\n", "cfg.ini");
+  try {
+    c.applyOverride("input.log=urlresample_e$eval{1+1}");
+    ADD_FAILURE() << "accepted";
+  } catch (const UserError& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind("--set '", 0), 0u) << m;
+    EXPECT_NE(m.find("$eval{...} expressions are not supported"), std::string::npos) << m;
+  }
+  EXPECT_EQ(c.getString("input", "log", ""), "x");
+}
+
 TEST(ConfigHardening, SetValueWithAControlCharacterIsRefused) {
   // `--set $'output.dir=x\n[filter]\nparticles = 77'` was accepted, and the effective
   // config.ini then held a second [filter] particles (refused when run again: given twice);
