@@ -261,12 +261,13 @@ void readSummary(const std::string& run_dir, ResultRow& row) {
   row.values["resolution_m"] = s.numberAt("resolution_m");
 }
 
-/// The longest range the log's sensors read (the sonars' or the laser's), 0 for none.
-double sensorRange(const Log& log) {
+/// The range of the sensor the run reads (`sensor`: "sonar" or "laser", as resolved), the
+/// longest over the log's steps; 0 for none.
+double sensorRange(const Log& log, const std::string& sensor) {
   double range = 0;
   for (const LogStep& step : log.steps) {
-    if (step.has_sonar) range = std::max(range, step.sonar.max_range_m);
-    if (step.has_laser) range = std::max(range, step.laser.max_range_m);
+    if (sensor == "sonar" && step.has_sonar) range = std::max(range, step.sonar.max_range_m);
+    if (sensor == "laser" && step.has_laser) range = std::max(range, step.laser.max_range_m);
   }
   return range;
 }
@@ -278,8 +279,9 @@ void evaluate(const CompareSetup& c, const std::string& run_dir, ResultRow& row)
   const auto traj = readTum((fs::path(run_dir) / "trajectory.tum").string());
   RunSettings rs;
   const Log input = readCompareLog(c, rs);
-  const RunMetrics m = evaluateRun(traj, c.gt, (fs::path(run_dir) / "map.png").string(),
-                                   (fs::path(run_dir) / "map.yaml").string(), sensorRange(input));
+  const RunMetrics m =
+      evaluateRun(traj, c.gt, (fs::path(run_dir) / "map.png").string(),
+                  (fs::path(run_dir) / "map.yaml").string(), sensorRange(input, rs.sensor));
   row.values["primary_error_m"] = m.primaryError();
   row.values["ate_rmse_m"] = m.ate_rmse_m;
   row.values["ate_mean_m"] = m.ate_mean_m;

@@ -204,10 +204,14 @@ void SonarConeModel::insert(const dpmap::Pose2& pose,
   for (std::size_t i = 0; i < scan_.beams.size(); ++i) {
     const RangeBeam& b = scan_.beams[i];
     if (!written[i]) continue;  // an outlier by the particle's map
-    const double length =
-        b.no_return ? std::min(o_.no_return_free_m, scan_.max_range_m) : b.range_m;
+    // arc_posterior: the arc is put in the cells whose centres are the first behind the
+    // surface (the surface at the range, the next centre along the ray half a cell further on
+    // average), the cells the matter behind the surface covers.
+    const double length = b.no_return
+                              ? std::min(o_.no_return_free_m, scan_.max_range_m)
+                              : b.range_m + (o_.arc_posterior ? 0.5 * o_.resolution_m : 0.0);
     if (!(length > 0)) continue;
-    const double free_end = b.no_return ? length : length - o_.free_margin_sigmas * o_.sigma_m;
+    const double free_end = b.no_return ? length : b.range_m - o_.free_margin_sigmas * o_.sigma_m;
     // Neighbouring rays at most a cell apart on the arc, and at least the likelihood's rays.
     const int n = ap > 0
                       ? std::clamp(static_cast<int>(std::ceil(ap * length / o_.resolution_m)) + 1,

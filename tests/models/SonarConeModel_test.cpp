@@ -239,8 +239,9 @@ TEST(SonarConeModel, ArcPosteriorGivesTheStopToTheSurfaceTheMapKnows) {
   const dpmap::NodeId root = map.tree().addRoot({0, 0, 0});
   const dpmap::GridGeometry grid{kRes};
   const double a = 5 * kPi / 180;
-  const dpmap::CellIndex known = grid.cellOf(2.0 * std::cos(a), 2.0 * std::sin(a) + 0.001);
-  const dpmap::CellIndex other = grid.cellOf(2.0 * std::cos(-a), 2.0 * std::sin(-a) - 0.001);
+  const double at = 2.0 + kRes / 2;  // the first cell centres behind a surface at 2 m
+  const dpmap::CellIndex known = grid.cellOf(at * std::cos(a), at * std::sin(a) + 0.001);
+  const dpmap::CellIndex other = grid.cellOf(at * std::cos(-a), at * std::sin(-a) - 0.001);
   {
     dpmap::NodeMapUpdate<dpmap::PenetrationCell> update(map, root);
     update.cell(known) = {0.02f, 1.0f};
@@ -250,8 +251,8 @@ TEST(SonarConeModel, ArcPosteriorGivesTheStopToTheSurfaceTheMapKnows) {
   const dpmap::PenetrationCell* u = map.read(root, other);
   ASSERT_NE(k, nullptr);
   ASSERT_NE(u, nullptr);
-  EXPECT_GT(k->h - 1.0f, 0.99f);  // w = 1: the posterior is 1
-  EXPECT_NEAR(u->h, 0.1f, 1e-6);  // 0.1 / (1 - 0) over each of the cell's rays
+  EXPECT_GT(k->h - 1.0f, 0.5f);  // its rays' priors, up to 1: their posteriors too
+  EXPECT_LT(u->h, 0.25f);        // 0.1 / (1 - 0) for each ray ending in it
   // Without a known surface, the arc's rays share it: 0.1 / (1 - 0.9^n) each, n the rays
   // (about 20 at 2 m), 2.2 in all.
   dpmap::DPMap<dpmap::PenetrationCell> fresh;
@@ -277,6 +278,29 @@ TEST(SonarConeModel, ArcPosteriorGivesTheStopToTheSurfaceTheMapKnows) {
       EXPECT_GT(stopAcrossCell(*v), 0.5) << c.x << " " << c.y;
     }
   });
+}
+
+TEST(SonarConeModel, ArcPosteriorStopsInTheFirstCellBehindTheSurface) {
+  // A surface at 1.99 m along the axis: the cell [1.95, 2.00) holds it, but its centre
+  // (1.975) is in front of it; the first centre behind it is 2.025, in [2.00, 2.05). The
+  // filter's update stops the ray where the range ends; the map along a fixed path puts the
+  // stop in the cell that the matter behind the surface covers.
+  const dpmap::GridGeometry grid{kRes};
+  const dpmap::CellIndex front = grid.cellOf(1.975, 0.001), behind = grid.cellOf(2.025, 0.001);
+  for (const bool posterior : {false, true}) {
+    SonarConeOptions o = options();
+    o.arc_posterior = posterior;
+    dpmap::DPMap<dpmap::PenetrationCell> map;
+    const dpmap::NodeId root = map.tree().addRoot({0, 0, 0});
+    insertReadings(map, root, 1.99, 1, o);
+    const dpmap::PenetrationCell* f = map.read(root, front);
+    const dpmap::PenetrationCell* b = map.read(root, behind);
+    const dpmap::PenetrationCell* stopped = posterior ? b : f;
+    const dpmap::PenetrationCell* passed = posterior ? f : b;
+    ASSERT_NE(stopped, nullptr) << posterior;
+    EXPECT_GT(stopped->h, 0.0f) << posterior;
+    EXPECT_TRUE(passed == nullptr || passed->h == 0.0f) << posterior;
+  }
 }
 
 TEST(SonarConeModel, AReadingTheMapCallsAnOutlierIsNotWritten) {
