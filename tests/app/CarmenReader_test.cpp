@@ -3,6 +3,8 @@
 #include "app/FileUtil.h"
 #include "app/LogReader.h"
 
+#include "tests/app/TestFiles.h"
+
 #include <gtest/gtest.h>
 #include <zlib.h>
 
@@ -44,15 +46,9 @@ std::vector<std::vector<std::string>> linesOf(const std::string& path, const std
   return out;
 }
 
-class CarmenTest : public ::testing::Test {
+class CarmenTest : public dpslam::test::ScratchFolderTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("dpslam_carmen_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  CarmenTest() : ScratchFolderTest("dpslam_carmen_") {}
   std::string write(const std::string& name, const std::string& text) {
     const std::string p = (dir_ / name).string();
     std::ofstream(p, std::ios::binary) << text;
@@ -70,7 +66,6 @@ class CarmenTest : public ::testing::Test {
       EXPECT_NE(msg.find(part), std::string::npos) << msg;
     }
   }
-  fs::path dir_;
 };
 
 const char* kOdom = "ODOM 1.0 2.0 0.5 0 0 0 100.5 host 100.5\n";

@@ -1,6 +1,8 @@
 #include "app/DpslamLogReader.h"
 #include "app/Config.h"
 
+#include "tests/app/TestFiles.h"
+
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -23,15 +25,9 @@ std::string source(const std::string& rel) {
   return std::string(DPSLAM_SOURCE_DIR) + "/" + rel;
 }
 
-class DpslamLogTest : public ::testing::Test {
+class DpslamLogTest : public dpslam::test::ScratchFolderTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("dpslam_dplog_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  DpslamLogTest() : ScratchFolderTest("dpslam_dplog_") {}
   std::string write(const std::string& text) {
     const std::string p = (dir_ / "bad.log").string();
     std::ofstream(p, std::ios::binary) << text;
@@ -49,7 +45,6 @@ class DpslamLogTest : public ::testing::Test {
       EXPECT_NE(msg.find(part), std::string::npos) << msg;
     }
   }
-  fs::path dir_;
 };
 
 std::string laser(int n, const std::string& value = "1.0") {

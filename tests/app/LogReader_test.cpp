@@ -1,6 +1,8 @@
 #include "app/LogReader.h"
 #include "app/Config.h"
 
+#include "tests/app/TestFiles.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -18,21 +20,14 @@ std::string fixture(const std::string& name) {
 const char* kSena =
     "/usr/share/mrpt/datasets/2006-01ENE-21-SENA_Telecom Faculty_one_loop_only.rawlog";
 
-class LogReaderTest : public ::testing::Test {
+class LogReaderTest : public dpslam::test::ScratchFolderTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("dpslam_logreader_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  LogReaderTest() : ScratchFolderTest("dpslam_logreader_") {}
   std::string write(const std::string& name, const std::string& text) {
     const std::string p = (dir_ / name).string();
     std::ofstream(p, std::ios::binary) << text;
     return p;
   }
-  fs::path dir_;
 };
 
 }  // namespace

@@ -15,6 +15,8 @@
 #include <mrpt/serialization/CArchive.h>
 #include <mrpt/system/datetime.h>
 
+#include "tests/app/TestFiles.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -102,15 +104,9 @@ std::string readBytes(const std::string& p) {
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
-class RawlogTest : public ::testing::Test {
+class RawlogTest : public dpslam::test::ScratchFolderTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("dpslam_rawlog_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  RawlogTest() : ScratchFolderTest("dpslam_rawlog_") {}
   std::string path(const std::string& n) const { return (dir_ / n).string(); }
   std::string writeRawlog(const std::string& name,
                           const std::vector<mrpt::serialization::CSerializable::Ptr>& objs,
@@ -142,7 +138,6 @@ class RawlogTest : public ::testing::Test {
       EXPECT_EQ(m.find('\n'), std::string::npos) << m;
     }
   }
-  fs::path dir_;
 };
 
 }  // namespace

@@ -1,6 +1,8 @@
 #include "app/TrajectoryIO.h"
 #include "app/Config.h"
 
+#include "tests/app/TestFiles.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -14,21 +16,14 @@ using dpslam::UserError;
 
 namespace {
 
-class TumTest : public ::testing::Test {
+class TumTest : public dpslam::test::ScratchFolderTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("dpslam_tum_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  TumTest() : ScratchFolderTest("dpslam_tum_") {}
   std::string path(const std::string& n) const { return (dir_ / n).string(); }
   std::string write(const std::string& text) {
     std::ofstream(path("in.tum")) << text;
     return path("in.tum");
   }
-  fs::path dir_;
 };
 
 }  // namespace
