@@ -65,7 +65,9 @@ void writeSuite(const std::string& out, const std::vector<ResultRow>& rows, Repo
       "reckoning = the log's odometry composed from the same start pose; a ratio below 1 "
       "beats it. Aligned = after the least-squares rigid (SE(2)) alignment of the trajectory "
       "to the ground truth. Map scores compare the method's map.png with the world: occupied "
-      "precision and recall, walls recovered within one cell, and the share of the map's free "
+      "precision and recall, walls recovered within one cell (the walls in view: facing the "
+      "start's free space and met first by the sensor the run reads, at its range, from the "
+      "ground truth's path over the steps run), and the share of the map's free "
       "cells outside the walls (in a wall, or not reachable from the start's free space). "
       "\"Beats DR\": every seed ran and its ATE was below dead reckoning's. All numbers: "
       "`suite.json`.");
