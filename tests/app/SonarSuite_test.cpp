@@ -23,8 +23,9 @@ namespace {
 // Measured on the slice with config/default.ini (sonar-cone; 400 steps): DP-SLAM's ATE ratio
 // worst 1.53 (office, seed 1: its first 400 steps are one straight 14 m corridor, where the
 // heading is not observable and drifts 2.4 degrees further than the odometry's), mean 0.62;
-// occupied precision 0.38 or more; walls recovered 0.024 or more (office: little of it seen in
-// 400 steps); free outside the walls 0.26 or less; RBPF's ATE ratio 23 or less. The bounds
+// occupied precision 0.35 or more; walls in view recovered 0.21 or more (office, seed 1: the
+// heading error of its corridor) and 0.93-0.96 on the track; free outside the walls 0.23 or
+// less; RBPF's ATE ratio 23 or less. The bounds
 // keep a margin. 400 steps leave dead reckoning little time to drift, so the ratios sit
 // nearer 1 than over whole logs. A broken pipeline (wrong frame or start pose, a map that is
 // not scored against its world) breaks them.
@@ -36,8 +37,8 @@ constexpr double kMaxDpslamMeanAteRatio = 0.8;
 constexpr double kMaxRbpfAteRatio = 40.0;
 // DP-SLAM's map against the world, at every run.
 constexpr double kMinDpslamOccupiedPrecision = 0.3;
-constexpr double kMinDpslamWallRecovery = 0.01;
-constexpr double kMaxDpslamFreeOutside = 0.5;
+constexpr double kMinDpslamWallRecovery = 0.15;
+constexpr double kMaxDpslamFreeOutside = 0.35;
 
 const std::string kSource = DPSLAM_SOURCE_DIR;
 
