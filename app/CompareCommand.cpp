@@ -19,7 +19,10 @@
 #include "app/Signals.h"
 #include "app/TrajectoryIO.h"
 
+#include <signal.h>
 #include <unistd.h>
+
+#include <cerrno>
 #include <cstdio>
 #include <filesystem>
 
@@ -88,6 +91,22 @@ void removeTree(const std::string& p) {
   fs::remove_all(p, ec);
 }
 
+/// Removes the hidden work folders `.NAME.partial-PID` beside `final_path` that a compare
+/// ended by a second signal left behind: those whose process no longer exists.
+void removeStalePartials(const fs::path& final_path) {
+  const std::string prefix = "." + final_path.filename().string() + ".partial-";
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(final_path.parent_path(), ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind(prefix, 0) != 0) continue;
+    const std::string pid = name.substr(prefix.size());
+    if (pid.empty() || pid.size() > 9 || pid.find_first_not_of("0123456789") != std::string::npos)
+      continue;
+    const pid_t p = static_cast<pid_t>(std::stol(pid));
+    if (p > 0 && ::kill(p, 0) != 0 && errno == ESRCH) removeTree(e.path().string());
+  }
+}
+
 }  // namespace
 
 int compareCommand(const Args& args) {
@@ -105,8 +124,10 @@ int compareCommand(const Args& args) {
   // A stop signal, whether sent to compare alone or to its process group, is forwarded once to
   // the running child (in a process group of its own, ChildSignals::kForward), which stops as
   // its command does; compare waits for it, starts nothing more and leaves no output. A second
-  // signal ends compare and its child at once (the hidden partial folder may then remain).
+  // signal ends compare and its child at once (the hidden partial folder then remains, and the
+  // next compare to the same folder removes it).
   const StopSignals signals;
+  removeStalePartials(final_path);
   removeTree(work);
   ensureDirectory(work);
   // Once a stop signal was received: the child has been waited for; nothing is kept.

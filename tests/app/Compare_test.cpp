@@ -22,6 +22,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <csignal>
 #include <filesystem>
@@ -266,6 +267,33 @@ TEST(Compare, EmptyGroundTruthMapLeavesTheMapAndItsKeysOut) {
   const std::string j = slurp(d / "out" / "compare.json");
   EXPECT_EQ(j.find("wall_recovery"), std::string::npos) << j.substr(0, 400);
   EXPECT_NE(j.find("ate"), std::string::npos);
+  fs::remove_all(d);
+}
+
+TEST(Compare, RemovesTheWorkFoldersOfCompareRunsThatNoLongerExist) {
+  // A second signal ends compare at once and leaves its hidden work folder
+  // (.NAME.partial-PID); the next compare to the same folder removes those whose process is
+  // gone, and no other.
+  const fs::path d = tempDir("stale");
+  pid_t dead = 4194303;  // the largest pid_max
+  while (dead > 1 && !(::kill(dead, 0) != 0 && errno == ESRCH)) --dead;
+  const fs::path stale = d / (".out.partial-" + std::to_string(dead));
+  const fs::path alive = d / (".out.partial-" + std::to_string(::getpid()));
+  const fs::path other = d / ".out.partial-x1",
+                 sibling = d / (".other.partial-" + std::to_string(dead));
+  for (const fs::path& p : {stale, alive, other, sibling}) {
+    fs::create_directories(p / "dpslam");
+    std::ofstream(p / "dpslam" / "stats.csv") << "step\n";
+  }
+  const Result r = dpslam(
+      "compare " + kCompare + kShort + " --set input.max_steps=20 --out " + (d / "out").string(),
+      d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_FALSE(fs::exists(stale));
+  EXPECT_TRUE(fs::exists(alive));
+  EXPECT_TRUE(fs::exists(other));
+  EXPECT_TRUE(fs::exists(sibling));
+  EXPECT_TRUE(fs::exists(d / "out" / "compare.json"));
   fs::remove_all(d);
 }
 
