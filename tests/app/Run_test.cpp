@@ -215,21 +215,22 @@ TEST(Run, TrackTrajectoryAgainstGroundTruthAndDeadReckoning) {
   EXPECT_GT(map.wall_recovery, 0.75);
   EXPECT_GT(map.precision, 0.4);
 
-  // The thesis's binary model at its 1 cm and 200 particles, switched to with --set alone
-  // (the other models' keys in [sensor] do not stand in its way), tempered by 0.1. Measured
-  // at seeds 1-5: ATE 0.125, 0.103, 0.169, 0.118, 0.103 m (mean 0.42x dead reckoning). Before
-  // a reading that matches no obstacle was charged (BatchedReads.ThesisSonarModelCharges...),
-  // 0.29-0.40 m: worse than dead reckoning. Asserted at seed 1 with margin: 0.6x.
+  // The thesis's binary model at its 1 cm and 150 particles, switched to with --set alone
+  // (the other models' keys in [sensor] do not stand in its way), tempered by 0.2, with the
+  // default loop closure. Measured at seeds 1-10: 0.101, 0.094, 0.137, 0.079, 0.080, 0.094,
+  // 0.133, 0.105, 0.089, 0.080 m (at most 0.47x dead reckoning). Before a reading that matches
+  // no obstacle was charged (BatchedReads.ThesisSonarModelCharges...), 0.29-0.40 m: worse than
+  // dead reckoning. Asserted at seed 1 (0.35x) against the 2x target: 0.5x.
   const Result r2 = run(kDefault +
                             " --set sensor.model=thesis-binary --set sensor.resolution_m=0.01"
-                            " --set filter.particles=200 --set filter.likelihood_power=0.1"
+                            " --set filter.particles=150 --set filter.likelihood_power=0.2"
                             " --set output.progress=off --out " +
                             out.string(),
                         out);
   ASSERT_EQ(r2.code, 0) << r2.err;
   const auto thesis = dpslam::computeAte(dpslam::readTum((out / "trajectory.tum").string()), gt, o);
   EXPECT_EQ(thesis.matched, gt.size());
-  EXPECT_LT(thesis.translation_m.rmse, 0.6 * dr.translation_m.rmse);
+  EXPECT_LT(thesis.translation_m.rmse, 0.5 * dr.translation_m.rmse);
   fs::remove_all(out);
 }
 
