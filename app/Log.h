@@ -5,6 +5,7 @@
 #include "dpmap/Types.h"
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,9 @@ struct LaserScan {
 struct LogStep {
   double timestamp_s = 0;  ///< the input's own timestamp (UNIX seconds), kept for ground truth
   dpmap::Pose2 odometry;   ///< cumulative odometry reading at this step (odometry frame)
+  /// [input] scan_matching = mixture: the odometry chained from scan-matched increments
+  /// (ScanMatching.h), in the odometry's frame; unset otherwise.
+  std::optional<dpmap::Pose2> matched_odometry;
   bool has_sonar = false;
   SonarScan sonar;
   bool has_laser = false;

@@ -206,8 +206,9 @@ int runCommand(const Args& args) {
   applyVirtualSonar(s, log);          // [input] virtual_sonar: sonar readings from the laser
   resolveSensor(s, log);              // "auto" -> sonar or laser; checks the log has that data
   checkOdometryJumps(log, s.limits);  // on the wheel odometry, before any scan matching
-  const ScanMatchStats matched =
-      s.scan_matching ? scanMatchOdometry(log, s.scan_match) : ScanMatchStats{};
+  const ScanMatchStats matched = !s.scan_matching           ? ScanMatchStats{}
+                                 : s.scan_match_mixture > 0 ? addMatchedOdometry(log, s.scan_match)
+                                                            : scanMatchOdometry(log, s.scan_match);
 
   // With [filter] update_min_*, the filter runs on the steps after which the robot moved; the
   // others follow the odometry (app/UpdateSteps.h).
@@ -225,7 +226,8 @@ int runCommand(const Args& args) {
   summary.set("config", a.config);
   if (s.scan_matching) {
     Json sm = Json::object();
-    sm.set("method", "icp");
+    sm.set("method", s.scan_match_mixture > 0 ? "mixture" : "icp");
+    if (s.scan_match_mixture > 0) sm.set("mixture_fraction", s.scan_match_mixture);
     sm.set("refined_steps", matched.refined);
     sm.set("rejected_steps", matched.rejected);
     sm.set("skipped_steps", matched.skipped);

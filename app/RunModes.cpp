@@ -4,6 +4,7 @@
 #include "app/RunLimits.h"
 #include "dpmap/Hierarchy.h"
 #include "dpmap/ParticleFilter.h"
+#include "models/MixtureMotionModel.h"
 
 #include <algorithm>
 #include <chrono>
@@ -11,6 +12,7 @@
 #include <cstdio>
 #include <ctime>
 #include <future>
+#include <optional>
 #include <string>
 
 namespace dpslam {
@@ -74,6 +76,24 @@ dpmap::Pose2 increment(const Log& log, std::size_t t) {
   return t == 0 ? dpmap::Pose2{0, 0, 0} : log.steps[t - 1].odometry.between(log.steps[t].odometry);
 }
 
+/// The matched increment of step t ([input] scan_matching = mixture), or none.
+std::optional<dpmap::Pose2> matchedIncrement(const RunSettings& s, const Log& log, std::size_t t) {
+  if (s.scan_match_mixture <= 0 || t == 0 || !log.steps[t - 1].matched_odometry ||
+      !log.steps[t].matched_odometry)
+    return std::nullopt;
+  return log.steps[t - 1].matched_odometry->between(*log.steps[t].matched_odometry);
+}
+
+/// Step t's motion model: `motion`, or with [input] scan_matching = mixture the mixture of it
+/// round the odometry and round the scan-matched increment.
+std::optional<models::MixtureMotionModel> mixtureAt(const RunSettings& s, const Log& log,
+                                                    std::size_t t,
+                                                    const dpmap::MotionModel& motion) {
+  const std::optional<dpmap::Pose2> v = matchedIncrement(s, log, t);
+  if (!v) return std::nullopt;
+  return models::MixtureMotionModel(motion, *v, s.scan_match_mixture);
+}
+
 /// Runs one filter step; a failure inside it becomes a UserError naming the log and the step.
 /// A refused step (StepRefused, thrown before the filter changed) stays a StepRefused.
 template <class F>
@@ -115,9 +135,11 @@ RunOutput runFlat(const RunSettings& s, const Log& log, const dpmap::MotionModel
     out.stop_reason = hooks.before_step(t, pf.particles(), u, scan);
     if (!out.stop_reason.empty()) break;
     const auto sensor = make_sensor(scan, false);
+    const auto mixture = mixtureAt(s, log, t, motion);
+    const dpmap::MotionModel& step_motion = mixture ? *mixture : motion;
     dpmap::StepStats st;
     try {
-      st = guardedStep(log, t, [&] { return pf.processStep(u, motion, *sensor, rng); });
+      st = guardedStep(log, t, [&] { return pf.processStep(u, step_motion, *sensor, rng); });
     } catch (const StepRefused& e) {  // the filter is as it was after the last step
       out.stop_reason = e.what();
       break;
@@ -242,9 +264,11 @@ RunOutput runHierarchical(const RunSettings& s, const Log& log, const dpmap::Mot
       d.scans.push_back(std::move(scan));
       const auto sensor = make_sensor(d.scans.back(), false);
       // The first step of a segment moves from the previous segment's last pose (the origin).
+      const auto mixture = mixtureAt(s, log, t, motion);
+      const dpmap::MotionModel& step_motion = mixture ? *mixture : motion;
       dpmap::StepStats st;
       try {
-        st = guardedStep(log, t, [&] { return low.processStep(u, motion, *sensor, low_rng); });
+        st = guardedStep(log, t, [&] { return low.processStep(u, step_motion, *sensor, low_rng); });
       } catch (const StepRefused& e) {  // the low level is as it was after the last step
         d.scans.pop_back();
         out.stop_reason = e.what();

@@ -40,6 +40,7 @@ RunSettings singleParticle(const RunSettings& s) {
   one.filter.prescore_keep = 0;
   one.mode = "flat";
   one.sensor_opts.cone.arc_posterior = true;
+  one.scan_match_mixture = 0;  // the path is given: no proposal follows the scan match
   return one;
 }
 
@@ -162,6 +163,17 @@ RunOutput runFilterPass(const RunSettings& ps, const dpmap::MotionModel& motion,
   return out;
 }
 
+/// `path` with its loops closed (PathLoopClosure), or as it is if none holds.
+std::vector<StampedPose> closedPath(const RunSettings& s, const Log& run_log,
+                                    const std::vector<StampedPose>& path) {
+  const models::PathLoopClosureResult closed =
+      models::closeLoops(posesOf(path), scanPoints(run_log, s), s.loop_closure_opts);
+  std::vector<StampedPose> out = path;
+  for (std::size_t i = 0; i < out.size() && i < closed.poses.size(); ++i)
+    out[i].pose = closed.poses[i];
+  return out;
+}
+
 /// [loop_closure]: the path straightened by its matched multiscans, and the map written again
 /// along it (or along the filter's path, if no closure held) by one particle that follows it
 /// exactly, each reading's arc shared by the cells' posteriors (SonarConeOptions::
@@ -206,7 +218,8 @@ RunOutput runPasses(const RunSettings& s, const dpmap::MotionModel& motion, Log&
     if (stopped) {  // a signal or a limit: this pass is the result
       r = std::move(pass);
     } else {
-      bias = fitToPath(run_log, raw_odometry, pass.smoothed);
+      bias = fitToPath(run_log, raw_odometry,
+                       s.loop_closure ? closedPath(s, run_log, pass.smoothed) : pass.smoothed);
       setOdometryPoses(run_log, models::correctedOdometry(raw_odometry, bias));
     }
   }

@@ -134,7 +134,11 @@ void loadInputSettings(Config& cfg, const std::string& config_path, RunSettings&
                       ": virtual sonar readings need [input] sensor = sonar or auto");
     s.sensor = "sonar";
   }
-  s.scan_matching = cfg.getChoice("input", "scan_matching", "off", {"off", "icp"}) == "icp";
+  const std::string matching =
+      cfg.getChoice("input", "scan_matching", "off", {"off", "icp", "mixture"});
+  s.scan_matching = matching != "off";
+  const double mixture = cfg.getDouble("input", "scan_match_mixture_fraction", 0.5, 0, 1);
+  s.scan_match_mixture = matching == "mixture" ? mixture : 0;
   const ScanMatchOptions d;
   s.scan_match.max_correction_m =
       cfg.getDouble("input", "scan_match_max_correction_m", d.max_correction_m, 0, 100);

@@ -67,7 +67,11 @@ struct RunSettings {
   std::string sensor = "auto";  ///< sonar | laser | auto
   double laser_max_range_m = 0;
   double sonar_max_range_m = 0;
-  bool scan_matching = false;  ///< [input] scan_matching = icp: scan-matched odometry
+  bool scan_matching = false;  ///< [input] scan_matching = icp or mixture: a scan match runs
+  /// [input] scan_matching = mixture: the wheel odometry stays the log's, and this share of the
+  /// filter's proposals is drawn round the scan-matched increment instead (LogStep::
+  /// matched_odometry); 0 with icp, where the scan match replaces the odometry.
+  double scan_match_mixture = 0;
   ScanMatchOptions scan_match;
   VirtualSonarOptions virtual_sonar;  ///< [input] virtual_sonar*: sonar readings from the laser
   // [filter]

@@ -160,12 +160,12 @@ MatchResult align(const ScanPoints& ref, const ScanPoints& cur, const dpmap::Pos
   return r;
 }
 
-}  // namespace
-
-ScanMatchStats scanMatchOdometry(Log& log, const ScanMatchOptions& o) {
-  ScanMatchStats st;
-  if (log.steps.size() < 2) return st;
+/// Each step's odometry increment, refined by the scan match where it holds (the first is
+/// unused).
+std::vector<dpmap::Pose2> matchedIncrements(const Log& log, const ScanMatchOptions& o,
+                                            ScanMatchStats& st) {
   std::vector<dpmap::Pose2> increments(log.steps.size());
+  if (log.steps.size() < 2) return increments;
   ScanPoints prev, cur;
   bool prev_ok = scanPoints(log.steps[0], o, prev);
   for (std::size_t t = 1; t < log.steps.size(); ++t) {
@@ -190,8 +190,25 @@ ScanMatchStats scanMatchOdometry(Log& log, const ScanMatchOptions& o) {
     std::swap(prev, cur);
     prev_ok = cur_ok;
   }
+  return increments;
+}
+
+}  // namespace
+
+ScanMatchStats scanMatchOdometry(Log& log, const ScanMatchOptions& o) {
+  ScanMatchStats st;
+  const std::vector<dpmap::Pose2> increments = matchedIncrements(log, o, st);
   for (std::size_t t = 1; t < log.steps.size(); ++t)
     log.steps[t].odometry = log.steps[t - 1].odometry.compose(increments[t]);
+  return st;
+}
+
+ScanMatchStats addMatchedOdometry(Log& log, const ScanMatchOptions& o) {
+  ScanMatchStats st;
+  const std::vector<dpmap::Pose2> increments = matchedIncrements(log, o, st);
+  for (std::size_t t = 0; t < log.steps.size(); ++t)
+    log.steps[t].matched_odometry =
+        t == 0 ? log.steps[0].odometry : log.steps[t - 1].matched_odometry->compose(increments[t]);
   return st;
 }
 

@@ -3,7 +3,8 @@
 /// its scan with the previous one (point-to-line ICP), starting from the wheel odometry's
 /// increment. DP-SLAM then samples its proposals around the refined increments, which keeps a long
 /// laser log's particles near the truth where the wheel odometry drifts (MRPT's RBPF reaches the
-/// same with its scan-matched "optimal" proposal). Off by default ([input] scan_matching).
+/// same with its scan-matched "optimal" proposal). Off by default ([input] scan_matching); with
+/// `mixture` the wheel odometry is kept and only part of the proposals follow the scan match.
 
 #include "app/Log.h"
 
@@ -28,5 +29,9 @@ struct ScanMatchStats {
 /// Rewrites `log`'s cumulative odometry from its refined increments (the first reading is
 /// kept). Deterministic. Requires laser steps; steps without a laser scan keep their increment.
 ScanMatchStats scanMatchOdometry(Log& log, const ScanMatchOptions& o);
+
+/// Leaves `log`'s odometry as read and sets every step's matched_odometry: the odometry chained
+/// from the refined increments, from the first reading on ([input] scan_matching = mixture).
+ScanMatchStats addMatchedOdometry(Log& log, const ScanMatchOptions& o);
 
 }  // namespace dpslam

@@ -46,6 +46,7 @@ TEST(ConfigDocs, DefaultIniDocumentsEveryKeyDpslamRunReads) {
       {"as shipped", doc, {}},
       {"hierarchical", doc, {"filter.mode=hierarchical"}},
       {"scan matching", doc, {"input.scan_matching=icp"}},
+      {"mixture proposal", doc, {"input.scan_matching=mixture"}},
       {"thesis-binary", doc, {"sensor.model=thesis-binary"}},
       {"penetration", doc, {"sensor.model=penetration"}},
       {"virtual sonar", doc, {"input.virtual_sonar=9"}},

@@ -24,6 +24,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 
@@ -266,6 +267,44 @@ TEST(Run, MrptRawlogLoop5AndCarmenRunToTheEnd) {
     EXPECT_NE(ms.find("\"scan_matching\""), std::string::npos) << ms;
     EXPECT_EQ(ms.find("\"refined_steps\": 0,"), std::string::npos) << ms;
   }
+  fs::remove_all(out);
+}
+
+TEST(Run, MixtureProposalKeepsTheOdometryAndFollowsTheScanMatchInPart) {
+  // [input] scan_matching = mixture on a cut of loop5.log: the summary says so, and the path
+  // is neither the one the wheel odometry alone gives nor the one of icp (half the proposals
+  // follow each increment).
+  const fs::path out = tempDir("mixture");
+  const fs::path ini = out / "laser.ini";
+  std::ofstream(ini) << "[input]\nlog = " << kSource << "/datasets/fixtures/loop5_head.log\n"
+                     << "sensor = laser\n[filter]\nparticles = 10\nseed = 3\n[motion]\n"
+                     << "model = thrun\n[sensor]\nmodel = penetration\nresolution_m = 0.1\n"
+                     << "beam_stride = 8\n[output]\nprogress = off\n";
+  std::map<std::string, std::vector<dpslam::StampedPose>> paths;
+  for (const std::string mode : {"off", "icp", "mixture"}) {
+    const fs::path dir = out / mode;
+    const Result r = run(
+        "'" + ini.string() + "' --set input.scan_matching=" + mode + " --out " + dir.string(), out);
+    ASSERT_EQ(r.code, 0) << mode << ": " << r.err;
+    paths[mode] = dpslam::readTum((dir / "trajectory.tum").string());
+    ASSERT_EQ(paths[mode].size(), 100u) << mode;
+    if (mode == "mixture") {
+      const std::string summary = slurp(dir / "summary.json");
+      EXPECT_NE(summary.find("\"method\": \"mixture\""), std::string::npos) << summary;
+      EXPECT_NE(summary.find("\"mixture_fraction\": 0.5"), std::string::npos) << summary;
+      EXPECT_EQ(summary.find("\"refined_steps\": 0,"), std::string::npos) << summary;
+    }
+  }
+  const auto apart = [](const std::vector<dpslam::StampedPose>& a,
+                        const std::vector<dpslam::StampedPose>& b) {
+    double most = 0;
+    for (std::size_t i = 0; i < a.size() && i < b.size(); ++i)
+      most =
+          std::max(most, std::hypot(a[i].pose.x_m - b[i].pose.x_m, a[i].pose.y_m - b[i].pose.y_m));
+    return most;
+  };
+  EXPECT_GT(apart(paths["mixture"], paths["off"]), 0.01);
+  EXPECT_GT(apart(paths["mixture"], paths["icp"]), 0.01);
   fs::remove_all(out);
 }
 
