@@ -242,8 +242,7 @@ MapScore compareMaps(const OccupancyImage& est, const OccupancyImage& gt,
   s.walls_in_view = !in_view.empty();
   const auto faces = [&](int c, int r) {
     if (c < 0 || r < 0 || c >= gt.width || r >= gt.height) return false;
-    const std::size_t i = static_cast<std::size_t>(r) * static_cast<std::size_t>(gt.width) +
-                          static_cast<std::size_t>(c);
+    const std::size_t i = gt.index(c, r);
     return reach.empty() ? gt.cells[i] == CellState::Free : reach[i] != 0;
   };
   const auto estAt = [&](double x, double y, int dc, int dr) {
@@ -273,10 +272,7 @@ MapScore compareMaps(const OccupancyImage& est, const OccupancyImage& gt,
       if (g != CellState::Occupied) continue;
       const bool wall = faces(c - 1, r) || faces(c + 1, r) || faces(c, r - 1) || faces(c, r + 1);
       if (!wall) continue;
-      if (!in_view.empty() &&
-          !in_view[static_cast<std::size_t>(r) * static_cast<std::size_t>(gt.width) +
-                   static_cast<std::size_t>(c)])
-        continue;
+      if (!in_view.empty() && !in_view[gt.index(c, r)]) continue;
       ++s.walls;
       bool found = false;
       for (int dr = -1; dr <= 1 && !found; ++dr)
@@ -297,21 +293,17 @@ std::vector<uint8_t> reachableFree(const OccupancyImage& gt, double x_m, double 
   const int r0 =
       gt.height - 1 - static_cast<int>(std::floor((y_m - gt.origin_y_m) / gt.resolution_m));
   if (gt.at(c0, r0) != CellState::Free) return {};
-  const auto idx = [&](int c, int r) {
-    return static_cast<std::size_t>(r) * static_cast<std::size_t>(gt.width) +
-           static_cast<std::size_t>(c);
-  };
   std::vector<uint8_t> reach(gt.cells.size(), 0);
   std::vector<std::pair<int, int>> stack = {{c0, r0}};
-  reach[idx(c0, r0)] = 1;
+  reach[gt.index(c0, r0)] = 1;
   while (!stack.empty()) {
     const auto [c, r] = stack.back();
     stack.pop_back();
     const int dc[4] = {1, -1, 0, 0}, dr[4] = {0, 0, 1, -1};
     for (int k = 0; k < 4; ++k) {
       const int nc = c + dc[k], nr = r + dr[k];
-      if (gt.at(nc, nr) != CellState::Free || reach[idx(nc, nr)]) continue;
-      reach[idx(nc, nr)] = 1;
+      if (gt.at(nc, nr) != CellState::Free || reach[gt.index(nc, nr)]) continue;
+      reach[gt.index(nc, nr)] = 1;
       stack.push_back({nc, nr});
     }
   }
@@ -342,9 +334,7 @@ std::vector<uint8_t> wallsInView(const OccupancyImage& gt, const std::vector<dpm
           if (t >= range_m) break;
           continue;
         }
-        if (c == CellState::Occupied)
-          seen[static_cast<std::size_t>(row) * static_cast<std::size_t>(gt.width) +
-               static_cast<std::size_t>(col)] = 1;
+        if (c == CellState::Occupied) seen[gt.index(col, row)] = 1;
         break;
       }
     }
@@ -371,9 +361,7 @@ FreeOutsideScore freeSpaceOutside(const OccupancyImage& est, const OccupancyImag
       const double y = est.origin_y_m + (est.height - r - 0.5) * est.resolution_m;
       int gc = 0, gr = 0;
       const bool inside = cellOf(x, y, gc, gr);
-      if (!inside || !reach[static_cast<std::size_t>(gr) * static_cast<std::size_t>(gt.width) +
-                            static_cast<std::size_t>(gc)])
-        ++s.outside;
+      if (!inside || !reach[gt.index(gc, gr)]) ++s.outside;
     }
   if (s.start_free) s.share = ratio(s.outside, s.est_free);
   return s;

@@ -141,10 +141,14 @@ struct OccupancyImage {
   double origin_y_m = 0.0;
   std::vector<CellState> cells;  ///< row-major, width * height
 
+  /// The index of cell (col, row) in `cells` and in masks of the same shape (inside only).
+  std::size_t index(int col, int row) const {
+    return static_cast<std::size_t>(row) * static_cast<std::size_t>(width) +
+           static_cast<std::size_t>(col);
+  }
   CellState at(int col, int row) const {
     if (col < 0 || row < 0 || col >= width || row >= height) return CellState::Unknown;
-    return cells[static_cast<std::size_t>(row) * static_cast<std::size_t>(width) +
-                 static_cast<std::size_t>(col)];
+    return cells[index(col, row)];
   }
 };
 
