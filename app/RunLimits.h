@@ -14,6 +14,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -168,6 +169,9 @@ class BoundedSensorModel final : public dpmap::SensorModel<Cell> {
  public:
   BoundedSensorModel(const dpmap::SensorModel<Cell>& inner, MapBounds& bounds)
       : inner_(inner), bounds_(bounds) {}
+  /// The same, owning the model it wraps.
+  BoundedSensorModel(std::unique_ptr<const dpmap::SensorModel<Cell>> inner, MapBounds& bounds)
+      : owned_(std::move(inner)), inner_(*owned_), bounds_(bounds) {}
   double logLikelihood(const dpmap::Pose2& pose, const dpmap::MapView<Cell>& map) const override {
     return inner_.logLikelihood(pose, map);
   }
@@ -216,6 +220,7 @@ class BoundedSensorModel final : public dpmap::SensorModel<Cell> {
     const MapBounds::Box start;
     MapBounds::Box written;
   };
+  std::unique_ptr<const dpmap::SensorModel<Cell>> owned_;  ///< empty unless constructed owning
   const dpmap::SensorModel<Cell>& inner_;
   MapBounds& bounds_;
 };

@@ -54,29 +54,6 @@ Json loopClosureSummary(const models::PathLoopClosureResult& closed) {
   return lc;
 }
 
-/// A sensor model kept inside the map bounds (app/RunLimits.h), owning the model it wraps.
-template <class Cell>
-class OwnedBoundedModel final : public dpmap::SensorModel<Cell> {
- public:
-  OwnedBoundedModel(std::unique_ptr<dpmap::SensorModel<Cell>> inner, MapBounds& bounds)
-      : inner_(std::move(inner)), bounded_(*inner_, bounds) {}
-  double logLikelihood(const dpmap::Pose2& pose, const dpmap::MapView<Cell>& map) const override {
-    return bounded_.logLikelihood(pose, map);
-  }
-  double quickLogLikelihood(const dpmap::Pose2& pose,
-                            const dpmap::MapView<Cell>& map) const override {
-    return bounded_.quickLogLikelihood(pose, map);
-  }
-  void insert(const dpmap::Pose2& pose, dpmap::MapUpdate<Cell>& map) const override {
-    bounded_.insert(pose, map);
-  }
-  bool insertsDeltas() const override { return bounded_.insertsDeltas(); }
-
- private:
-  std::unique_ptr<dpmap::SensorModel<Cell>> inner_;
-  BoundedSensorModel<Cell> bounded_;
-};
-
 template <class Cell>
 RunOutput runMode(const RunSettings& s, const Log& log, const dpmap::MotionModel& motion,
                   const SensorFactory<Cell>& make_sensor, MapBounds& bounds, Progress& progress,
@@ -122,7 +99,7 @@ RunOutput runMode(const RunSettings& s, const Log& log, const dpmap::MotionModel
   hooks.write_stats = write_stats;
   const SensorFactory<Cell> bounded = [&](const models::RangeScanData& scan, bool high) {
     return std::unique_ptr<dpmap::SensorModel<Cell>>(
-        std::make_unique<OwnedBoundedModel<Cell>>(make_sensor(scan, high), bounds));
+        std::make_unique<BoundedSensorModel<Cell>>(make_sensor(scan, high), bounds));
   };
   const BoundedMotionModel bounded_motion(motion, bounds);
   RunOutput r = s.mode == "hierarchical"
@@ -209,6 +186,7 @@ RunOutput runPasses(const RunSettings& s, const dpmap::MotionModel& motion, Log&
   models::OdometryBias bias;
   std::size_t passes_run = 0;
   bool stopped = false;
+  double earlier_wall_s = 0, earlier_cpu_s = 0;  // the passes before the result's
   while (!stopped && passes_run + 1 < s.calibration_passes) {
     Progress first_progress(run_log.steps.size(), s.progress);
     RunOutput pass =
@@ -218,6 +196,8 @@ RunOutput runPasses(const RunSettings& s, const dpmap::MotionModel& motion, Log&
     if (stopped) {  // a signal or a limit: this pass is the result
       r = std::move(pass);
     } else {
+      earlier_wall_s += pass.wall_s;
+      earlier_cpu_s += pass.cpu_s;
       bias = fitToPath(run_log, raw_odometry,
                        s.loop_closure ? closedPath(s, run_log, pass.smoothed) : pass.smoothed);
       setOdometryPoses(run_log, models::correctedOdometry(raw_odometry, bias));
@@ -230,6 +210,8 @@ RunOutput runPasses(const RunSettings& s, const dpmap::MotionModel& motion, Log&
   if (!stopped && s.loop_closure && r.steps_done == run_log.steps.size())
     closeLoopsAndRemap(s, run_log, bounds, r);
   setOdometryPoses(run_log, raw_odometry);  // the outputs show the odometry as read
+  r.wall_s += earlier_wall_s;               // the run's time is every pass's
+  r.cpu_s += earlier_cpu_s;
   Json calibration = Json::object();
   calibration.set("passes", passes_run);
   calibration.set("rot_per_rad", bias.rot_per_rad);
