@@ -189,11 +189,13 @@ RunOutput runPasses(const RunSettings& s, const dpmap::MotionModel& motion, Log&
   double earlier_wall_s = 0, earlier_cpu_s = 0;  // the passes before the result's
   while (!stopped && passes_run + 1 < s.calibration_passes) {
     Progress first_progress(run_log.steps.size(), s.progress);
-    RunOutput pass =
-        runFilterPass(s, motion, run_log, bounds, first_progress, [](const std::string&) {});
+    std::vector<std::string> rows;  // stats.csv's, if this pass turns out to be the result
+    RunOutput pass = runFilterPass(s, motion, run_log, bounds, first_progress,
+                                   [&](const std::string& row) { rows.push_back(row); });
     ++passes_run;
     stopped = pass.steps_done < run_log.steps.size();
     if (stopped) {  // a signal or a limit: this pass is the result
+      for (const std::string& row : rows) write_stats(row);
       r = std::move(pass);
     } else {
       earlier_wall_s += pass.wall_s;

@@ -15,8 +15,8 @@
 
 namespace dpslam {
 
-/// Runs the filter over `run_log` as `s` says; the last pass's stats rows go to
-/// `write_stats`. A pass stopped by a signal or a limit is the result. Its summary holds
+/// Runs the filter over `run_log` as `s` says. A pass stopped by a signal or a limit is the
+/// result, else the last pass; the result's stats rows go to `write_stats`. Its summary holds
 /// "loop_closure" (when the closure step ran) and "odometry_calibration". `run_log`'s
 /// odometry is as read again on return.
 RunOutput runPasses(const RunSettings& s, const dpmap::MotionModel& motion, Log& run_log,

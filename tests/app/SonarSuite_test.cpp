@@ -20,15 +20,15 @@ namespace fs = std::filesystem;
 namespace {
 
 // ---- accuracy bounds ---------------------------------------------------------------------
-// Measured on the slice with config/default.ini (sonar-cone; 400 steps): DP-SLAM's ATE ratio
-// worst 1.53 (office, seed 1: its first 400 steps are one straight 14 m corridor, where the
-// heading is not observable and drifts 2.4 degrees further than the odometry's), mean 0.62;
-// occupied precision 0.35 or more; walls in view recovered 0.21 or more (office, seed 1: the
-// heading error of its corridor) and 0.93-0.96 on the track; free outside the walls 0.23 or
-// less; RBPF's ATE ratio 23 or less. The bounds
-// keep a margin. 400 steps leave dead reckoning little time to drift, so the ratios sit
-// nearer 1 than over whole logs. A broken pipeline (wrong frame or start pose, a map that is
-// not scored against its world) breaks them.
+// Measured on the slice with config/default.ini (sonar-cone, two calibration passes; 400
+// steps): DP-SLAM's ATE ratio worst 1.19 (office, seed 2: its first 400 steps are one straight
+// 14 m corridor, where the heading is not observable), mean 0.60; occupied precision 0.33 or
+// more; walls in view recovered 0.27 or more (office, seed 1) and 0.96 on the track; free
+// outside the walls 0.13 or less; RBPF's ATE ratio 23 or less. The bounds keep a margin.
+// 400 steps leave dead reckoning little time to drift, so the ratios sit nearer 1 than over
+// whole logs. A broken pipeline (wrong frame or start pose, a map that is not scored against
+// its world) breaks them.
+
 // DP-SLAM's ATE RMSE as a ratio to dead reckoning's, at every run.
 constexpr double kMaxDpslamAteRatio = 2.0;
 // ... and its mean over all runs of the slice.
@@ -37,8 +37,8 @@ constexpr double kMaxDpslamMeanAteRatio = 0.8;
 constexpr double kMaxRbpfAteRatio = 40.0;
 // DP-SLAM's map against the world, at every run.
 constexpr double kMinDpslamOccupiedPrecision = 0.3;
-constexpr double kMinDpslamWallRecovery = 0.15;
-constexpr double kMaxDpslamFreeOutside = 0.35;
+constexpr double kMinDpslamWallRecovery = 0.2;
+constexpr double kMaxDpslamFreeOutside = 0.25;
 
 const std::string kSource = DPSLAM_SOURCE_DIR;
 
