@@ -14,10 +14,14 @@ SonarScan virtualSonar(const LaserScan& laser, const VirtualSonarOptions& o) {
   if (beams == 0 || o.count == 0) return sonar;
   const double first = laser.angle_min_rad;
   const double span = laser.angle_step_rad * static_cast<double>(beams - 1);
+  // Every cone lies inside the laser's field, as a real sonar's cone is whole: the outermost
+  // bearings are half a cone in from the field's ends (a field narrower than a cone: its middle).
+  const double inset = std::min(0.5 * o.cone_rad, 0.5 * span);
+  const double from = first + inset, spread = span - 2 * inset;
   for (std::size_t k = 0; k < o.count; ++k) {
     const double bearing =
-        o.count > 1 ? first + span * static_cast<double>(k) / static_cast<double>(o.count - 1)
-                    : first + 0.5 * span;
+        o.count > 1 ? from + spread * static_cast<double>(k) / static_cast<double>(o.count - 1)
+                    : from + 0.5 * spread;
     double nearest = sonar.max_range_m;
     bool echo = false;
     for (std::size_t i = 0; i < beams; ++i) {

@@ -18,9 +18,10 @@ struct VirtualSonarOptions {
   double max_range_m = 5.0;              ///< nearer returns only; none = no echo
 };
 
-/// One scan's readings: `count` bearings from the laser's first beam to its last, evenly
-/// spaced (one: the middle), each from the laser's pose. Throws nothing; a scan with no valid
-/// beam in a cone gives that reading no echo.
+/// One scan's readings: `count` bearings evenly spaced (one: the middle) so that every cone
+/// lies inside the laser's field, the outermost half a cone in from its first and last beams
+/// (a field narrower than the cone: every bearing at its middle), each from the laser's pose.
+/// Throws nothing; a scan with no valid beam in a cone gives that reading no echo.
 SonarScan virtualSonar(const LaserScan& laser, const VirtualSonarOptions& o);
 
 /// Gives every step with a laser scan the virtual sonar of that scan (has_sonar = true).
