@@ -1,6 +1,7 @@
 // End-to-end tests of `dpslam run`: the real binary on the bundled datasets; every output file
 // read back with the library that defines its format; bad input gives one-line errors.
 
+#include "app/CompareSetup.h"
 #include "app/EvalIO.h"
 #include "app/EvalMetrics.h"
 #include "app/Evaluation.h"
@@ -420,6 +421,49 @@ TEST(RunSlow, MrptMalagaRawlogWithScanMatchingEndsNearMrptsReference) {
   EXPECT_LT(d, 1.0);
   EXPECT_LT(dyaw, 3 * M_PI / 180);
   EXPECT_NE(slurp(out / "summary.json").find("\"scan_matching\""), std::string::npos);
+  fs::remove_all(out);
+}
+
+TEST(RunSlow, LaserDefaultOnMrptsSimulatedRawlogBeatsDeadReckoning) {
+  // config/laser.ini, the laser default, unchanged but for the log, on the first 150 steps of
+  // MRPT's simulated laser rawlog (mrpt-common: skipped without it), scored against the
+  // simulator's ground truth over those steps. Measured at seeds 1 / 2 / 3: ATE RMSE 0.189 /
+  // 0.183 / 0.113 m against dead reckoning's 0.381 m (0.50x at seed 1), 19 s of CPU each; the
+  // whole log (1733 steps) at seed 1: 0.197 m against 17.29 m. Asserted at seed 1 with margin:
+  // 0.28 m (1.5x the measured ATE) and 0.75x dead reckoning.
+  const std::string demo =
+      "/usr/share/mrpt/datasets/graphslam-engine-demos/action_observations_map/";
+  if (!fs::exists(demo + "simul.rawlog.GT.txt")) GTEST_SKIP() << "mrpt-common not installed";
+  const std::size_t steps = 150;
+  const fs::path out = tempDir("mrpt_simul");
+  const Result r =
+      run(kSource + "/config/laser.ini --set input.log=" + demo +
+              "simul.rawlog --set input.max_steps=" + std::to_string(steps) +
+              " --set filter.threads=1 --set output.progress=off --out " + out.string(),
+          out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto traj = dpslam::readTum((out / "trajectory.tum").string());
+  ASSERT_EQ(traj.size(), steps);
+  // The ground truth ('t x y phi', one pose per log step) over the steps run.
+  std::vector<dpslam::StampedPose> gt;
+  for (const auto& p : dpslam::readTrajectoryFile(demo + "simul.rawlog.GT.txt").poses)
+    if (p.t_s <= traj.back().t_s + 1e-3) gt.push_back(p);
+  ASSERT_EQ(gt.size(), steps);
+  // Dead reckoning over the same steps, as `dpslam compare` has it (from the log's first
+  // odometry, as laser.ini's initial_pose = odometry).
+  dpslam::LogReadOptions lo;
+  lo.max_steps = steps;
+  const auto odo = dpslam::deadReckoning(dpslam::readLog(demo + "simul.rawlog", "rawlog", lo), {});
+  const dpslam::AteOptions o;  // dpslam eval's 0.01 s
+  const auto dr = dpslam::computeAte(odo, gt, o);
+  const auto slam = dpslam::computeAte(traj, gt, o);
+  EXPECT_EQ(dr.matched, steps);
+  EXPECT_EQ(slam.matched, steps);
+  std::printf("simul.rawlog, %zu steps: ATE RMSE %.3f m, dead reckoning %.3f m\n", steps,
+              slam.translation_m.rmse, dr.translation_m.rmse);
+  EXPECT_NEAR(dr.translation_m.rmse, 0.381, 0.002);
+  EXPECT_LT(slam.translation_m.rmse, 0.28);
+  EXPECT_LT(slam.translation_m.rmse, 0.75 * dr.translation_m.rmse);
   fs::remove_all(out);
 }
 
