@@ -20,8 +20,9 @@ namespace dpslam {
 namespace {
 
 /// Each step's readings with an echo, as points in the robot frame.
-std::vector<std::vector<Eigen::Vector2f>> scanPoints(const Log& log, const RunSettings& s) {
-  std::vector<std::vector<Eigen::Vector2f>> points(log.steps.size());
+using ScanPoints = std::vector<std::vector<Eigen::Vector2f>>;
+ScanPoints scanPoints(const Log& log, const RunSettings& s) {
+  ScanPoints points(log.steps.size());
   RunCounters unused;
   for (std::size_t t = 0; t < log.steps.size(); ++t)
     for (const models::RangeBeam& b : toScan(log.steps[t], s, unused).beams)
@@ -140,11 +141,12 @@ RunOutput runFilterPass(const RunSettings& ps, const dpmap::MotionModel& motion,
   return out;
 }
 
-/// `path` with its loops closed (PathLoopClosure), or as it is if none holds.
-std::vector<StampedPose> closedPath(const RunSettings& s, const Log& run_log,
+/// `path` with its loops closed (PathLoopClosure) by the steps' readings `points`
+/// (scanPoints), or as it is if none holds.
+std::vector<StampedPose> closedPath(const RunSettings& s, const ScanPoints& points,
                                     const std::vector<StampedPose>& path) {
   const models::PathLoopClosureResult closed =
-      models::closeLoops(posesOf(path), scanPoints(run_log, s), s.loop_closure_opts);
+      models::closeLoops(posesOf(path), points, s.loop_closure_opts);
   std::vector<StampedPose> out = path;
   for (std::size_t i = 0; i < out.size() && i < closed.poses.size(); ++i)
     out[i].pose = closed.poses[i];
@@ -155,10 +157,11 @@ std::vector<StampedPose> closedPath(const RunSettings& s, const Log& run_log,
 /// along it (or along the filter's path, if no closure held) by one particle that follows it
 /// exactly, each reading's arc shared by the cells' posteriors (SonarConeOptions::
 /// arc_posterior). `r` is the last pass, over all of `run_log`; `run_log`'s odometry is left
-/// on the path.
-void closeLoopsAndRemap(const RunSettings& s, Log& run_log, MapBounds& bounds, RunOutput& r) {
+/// on the path. `points`: the steps' readings (scanPoints).
+void closeLoopsAndRemap(const RunSettings& s, const ScanPoints& points, Log& run_log,
+                        MapBounds& bounds, RunOutput& r) {
   const models::PathLoopClosureResult closed =
-      models::closeLoops(posesOf(r.smoothed), scanPoints(run_log, s), s.loop_closure_opts);
+      models::closeLoops(posesOf(r.smoothed), points, s.loop_closure_opts);
   setOdometryPoses(run_log, closed.poses);
   Progress map_progress(run_log.steps.size(), s.progress);
   const models::OdometryErrorModel exact(models::OdometryErrorOptions{0, 0, 0, 0, 0, 0});
@@ -187,6 +190,8 @@ RunOutput runPasses(const RunSettings& s, const dpmap::MotionModel& motion, Log&
   std::size_t passes_run = 0;
   bool stopped = false;
   double earlier_wall_s = 0, earlier_cpu_s = 0;  // the passes before the result's
+  // The readings the loop closure matches: the log's, whatever odometry a pass runs on.
+  const ScanPoints points = s.loop_closure ? scanPoints(run_log, s) : ScanPoints{};
   while (!stopped && passes_run + 1 < s.calibration_passes) {
     Progress first_progress(run_log.steps.size(), s.progress);
     std::vector<std::string> rows;  // stats.csv's, if this pass turns out to be the result
@@ -201,7 +206,7 @@ RunOutput runPasses(const RunSettings& s, const dpmap::MotionModel& motion, Log&
       earlier_wall_s += pass.wall_s;
       earlier_cpu_s += pass.cpu_s;
       bias = fitToPath(run_log, raw_odometry,
-                       s.loop_closure ? closedPath(s, run_log, pass.smoothed) : pass.smoothed);
+                       s.loop_closure ? closedPath(s, points, pass.smoothed) : pass.smoothed);
       setOdometryPoses(run_log, models::correctedOdometry(raw_odometry, bias));
     }
   }
@@ -210,7 +215,7 @@ RunOutput runPasses(const RunSettings& s, const dpmap::MotionModel& motion, Log&
     ++passes_run;
   }
   if (!stopped && s.loop_closure && r.steps_done == run_log.steps.size())
-    closeLoopsAndRemap(s, run_log, bounds, r);
+    closeLoopsAndRemap(s, points, run_log, bounds, r);
   setOdometryPoses(run_log, raw_odometry);  // the outputs show the odometry as read
   r.wall_s += earlier_wall_s;               // the run's time is every pass's
   r.cpu_s += earlier_cpu_s;
