@@ -51,6 +51,7 @@ Json loopClosureSummary(const models::PathLoopClosureResult& closed) {
   lc.set("matches_tried", closed.matches_tried);
   lc.set("closures_accepted", closed.closures_accepted);
   lc.set("closures_dropped", closed.closures_dropped);
+  lc.set("closures_unconfirmed", closed.closures_unconfirmed);
   lc.set("applied", closed.closures_accepted > closed.closures_dropped);
   return lc;
 }

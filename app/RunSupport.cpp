@@ -220,6 +220,9 @@ RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
       cfg.getDouble("loop_closure", "min_score", s.loop_closure_opts.min_score, 0.01, 1);
   s.loop_closure_opts.min_margin =
       cfg.getDouble("loop_closure", "min_margin", s.loop_closure_opts.min_margin, 0, 1);
+  s.loop_closure_opts.confirm_keyframes = static_cast<std::size_t>(
+      cfg.getInt("loop_closure", "confirm_keyframes",
+                 static_cast<long>(s.loop_closure_opts.confirm_keyframes), 0, 100));
   s.sensor_model = parseSensorModel(cfg.getChoice("sensor", "model", "penetration",
                                                   {"thesis-binary", "penetration", "sonar-cone"}));
   SensorSettings defaults;

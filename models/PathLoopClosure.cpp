@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <unordered_set>
 #include <utility>
 
@@ -273,16 +274,18 @@ class LoopCloser {
     graph_.addNode(path_[kf_[0]]);
     for (std::size_t j = 1; j < kf_.size(); ++j) {
       addKeyframe(j);
-      std::size_t accepted = 0;
+      std::vector<PoseEdge> found;
       for (const std::size_t i : candidates(j)) {
         ++result.matches_tried;
-        accepted += tryClosure(i, j) ? 1 : 0;
+        if (auto e = tryClosure(i, j)) found.push_back(*e);
       }
+      const std::size_t accepted = confirmed(j, found);
       if (accepted == 0) continue;
       result.closures_accepted += accepted;
       result.closures_dropped += solveDroppingFalseClosures();
       last_closure_arc_ = arc_[kf_[j]];
     }
+    result.closures_unconfirmed = unconfirmed_ + pending_.size();
     result.poses = result.closures_accepted > result.closures_dropped
                        ? followKeyframes(path_, arc_, kf_, graph_.poses())
                        : path_;
@@ -406,18 +409,81 @@ class LoopCloser {
   }
 
   /// Matches keyframes i < j, the short multiscan of one inside the long one of the other
-  /// (j's inside i's unless the path's ends cut i's short), and adds the closure if the match
-  /// stands out.
-  bool tryClosure(std::size_t i, std::size_t j) {
+  /// (j's inside i's unless the path's ends cut i's short): the closure, if the match stands
+  /// out.
+  std::optional<PoseEdge> tryClosure(std::size_t i, std::size_t j) {
     const auto [usable, flipped] = orientation(i, j);
-    if (!usable) return false;
+    if (!usable) return std::nullopt;
     const std::size_t ref = flipped ? j : i, query = flipped ? i : j;
     const Pose2 guess = graph_.poses()[ref].between(graph_.poses()[query]);
     const Match m =
         correlativeMatch(field(ref), short_[query], guess, windowXy(j), windowTheta(j), o_.cell_m);
-    if (m.score < o_.min_score || m.coarse_score - m.rival_score < o_.min_margin) return false;
-    closures_.push_back(graph_.addEdge({ref, query, m.pose, m.covariance.inverse(), true}));
-    return true;
+    if (m.score < o_.min_score || m.coarse_score - m.rival_score < o_.min_margin)
+      return std::nullopt;
+    return PoseEdge{ref, query, m.pose, m.covariance.inverse(), true};
+  }
+
+  /// Whether closures a and b say the same of where the two stretches of path lie against
+  /// each other: a's match carried along the path to b's keyframes puts b's reference where
+  /// the graph has it, within the tolerance.
+  bool agree(const PoseEdge& a, const PoseEdge& b) const {
+    // Each closure as the later keyframe's pose in the earlier one's frame.
+    struct Span {
+      std::size_t early, late;
+      Pose2 late_in_early;
+    };
+    const auto span = [](const PoseEdge& e) {
+      return e.from < e.to ? Span{e.from, e.to, e.measured}
+                           : Span{e.to, e.from, e.measured.between(Pose2{0, 0, 0})};
+    };
+    const Span sa = span(a), sb = span(b);
+    const auto& p = graph_.poses();
+    const Pose2 via_a = sa.late_in_early.compose(p[sa.late].between(p[sb.late]))
+                            .compose(sb.late_in_early.between(Pose2{0, 0, 0}));
+    const Pose2 off = p[sa.early].between(p[sb.early]).between(via_a);
+    return std::hypot(off.x_m, off.y_m) <= o_.confirm_xy_m &&
+           std::abs(off.theta_rad) <= o_.confirm_theta_rad;
+  }
+
+  /// Keyframe j's closures `found` join the graph once confirmed: a closure found at one
+  /// keyframe alone may be a place that only looks like another (a repeated corridor), so it
+  /// waits until a closure at a later keyframe, within confirm_keyframes, agrees with it
+  /// (Olson 2009: loop closures are accepted in mutually consistent groups). Once a loop is
+  /// confirmed, its next closures join at once. Returns how many joined.
+  std::size_t confirmed(std::size_t j, const std::vector<PoseEdge>& found) {
+    const auto expired = std::remove_if(pending_.begin(), pending_.end(), [&](const Pending& q) {
+      return q.keyframe + o_.confirm_keyframes < j;
+    });
+    unconfirmed_ += static_cast<std::size_t>(pending_.end() - expired);
+    pending_.erase(expired, pending_.end());
+    const bool in_loop = o_.confirm_keyframes == 0 ||
+                         (!closures_.empty() && last_closure_kf_ + o_.confirm_keyframes >= j);
+    std::size_t joined = 0;
+    const auto join = [&](const PoseEdge& e) {
+      closures_.push_back(graph_.addEdge(e));
+      ++joined;
+    };
+    for (const PoseEdge& e : found) {
+      if (in_loop) {
+        join(e);
+        continue;
+      }
+      bool agreed = false;
+      for (auto q = pending_.begin(); q != pending_.end();)
+        if (agree(q->edge, e)) {
+          join(q->edge);
+          q = pending_.erase(q);
+          agreed = true;
+        } else {
+          ++q;
+        }
+      if (agreed)
+        join(e);
+      else
+        pending_.push_back({j, e});
+    }
+    if (joined > 0) last_closure_kf_ = j;
+    return joined;
   }
 
   /// Solves the graph, drops the closures it cannot reconcile with the rest, solves again;
@@ -444,6 +510,13 @@ class LoopCloser {
   mutable std::vector<std::unique_ptr<View>> views_;
   PoseGraph2D graph_;
   std::vector<std::size_t> closures_;  ///< edge indices
+  struct Pending {
+    std::size_t keyframe;  ///< where it was found
+    PoseEdge edge;
+  };
+  std::vector<Pending> pending_;  ///< closures found, not yet confirmed by a second
+  std::size_t last_closure_kf_ = 0;
+  std::size_t unconfirmed_ = 0;  ///< closures found that no later one confirmed
   double last_closure_arc_ = 0;
 };
 

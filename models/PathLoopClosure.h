@@ -45,6 +45,11 @@ struct PathLoopClosureOptions {
   /// A closure whose error after the solution exceeds this (chi-square, 3 degrees of freedom)
   /// is taken for a false match and dropped.
   double max_closure_chi2 = 16.3;
+  /// A loop joins the graph only once a closure at a later keyframe, at most this many
+  /// keyframes on, agrees with its first: the two put the earlier stretch of path within
+  /// confirm_xy_m and confirm_theta_rad of each other. 0: every closure joins at once.
+  std::size_t confirm_keyframes = 0;
+  double confirm_xy_m = 0.3, confirm_theta_rad = 0.1;
 };
 
 struct PathLoopClosureResult {
@@ -53,6 +58,8 @@ struct PathLoopClosureResult {
   std::size_t matches_tried = 0;
   std::size_t closures_accepted = 0;
   std::size_t closures_dropped = 0;  ///< accepted by the match, refused by the graph
+  /// Matched, but no closure at a later keyframe agreed with them: never joined the graph.
+  std::size_t closures_unconfirmed = 0;
 };
 
 /// `path`: a pose per step (world frame); `points`: that step's readings with an echo, as

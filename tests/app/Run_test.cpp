@@ -429,7 +429,7 @@ TEST(RunSlow, LaserDefaultOnMrptsSimulatedRawlogBeatsDeadReckoning) {
   // MRPT's simulated laser rawlog (mrpt-common: skipped without it), scored against the
   // simulator's ground truth over those steps. Measured at seeds 1 / 2 / 3: ATE RMSE 0.189 /
   // 0.183 / 0.113 m against dead reckoning's 0.381 m (0.50x at seed 1), 19 s of CPU each; the
-  // whole log (1733 steps) at seed 1: 0.158 m against 17.29 m. Asserted at seed 1 with margin:
+  // whole log (1733 steps) at seed 1: 0.171 m against 17.29 m. Asserted at seed 1 with margin:
   // 0.28 m (1.5x the measured ATE) and 0.75x dead reckoning.
   const std::string demo =
       "/usr/share/mrpt/datasets/graphslam-engine-demos/action_observations_map/";

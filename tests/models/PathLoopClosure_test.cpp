@@ -104,6 +104,23 @@ TEST(PathLoopClosure, ClosingTheRingTakesOutMostOfTheDrift) {
   EXPECT_LT(after, 0.25 * before) << "before " << before << " m, after " << after << " m";
 }
 
+TEST(PathLoopClosure, ConfirmedClosuresStillCloseTheRing) {
+  // confirm_keyframes: a closure joins the graph once one found at a later keyframe agrees.
+  // Round the ring every revisited keyframe matches its place, so the loop closes as well;
+  // the first closures of each revisit wait for the next ones instead of joining at once.
+  const OccupancyWorld world = ringCorridor();
+  const std::vector<Pose2> truth = route(52);
+  const std::vector<Pose2> path = drifted(truth, 0.006);
+  dpslam::models::PathLoopClosureOptions o;
+  o.confirm_keyframes = 5;
+  const auto result = closeLoops(path, readings(world, truth), o);
+  const auto at_once = closeLoops(path, readings(world, truth));
+  const double before = rmse(path, truth), after = rmse(result.poses, truth);
+  EXPECT_GE(result.closures_accepted - result.closures_dropped, 3u);
+  EXPECT_LT(after, 0.25 * before) << "before " << before << " m, after " << after << " m";
+  EXPECT_EQ(at_once.closures_unconfirmed, 0u);  // without confirmation nothing waits
+}
+
 TEST(PathLoopClosure, ALoopThatClosesAsTheLogEndsIsClosed) {
   // Round the ring (39.2 m) and 1.5 m on: the path's start cuts the first keyframes' long
   // multiscans and its end the last ones', so the matches need the references that saw the
