@@ -15,18 +15,27 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::vector<std::string> words(const std::string& s) {
+/// The words of a list value, split at blanks and commas; a double-quoted span is one word
+/// with its blanks (a path with spaces, "filter.initial_pose=6 4 0"), the quotes removed.
+std::vector<std::string> words(const std::string& s, const std::string& where) {
   std::vector<std::string> out;
   std::string cur;
+  bool quoted = false, any = false;
   for (char ch : s) {
-    if (ch == ' ' || ch == '\t' || ch == ',') {
-      if (!cur.empty()) out.push_back(cur);
+    if (ch == '"') {
+      quoted = !quoted;
+      any = true;
+    } else if (!quoted && (ch == ' ' || ch == '\t' || ch == ',')) {
+      if (any) out.push_back(cur);
       cur.clear();
+      any = false;
     } else {
       cur += ch;
+      any = true;
     }
   }
-  if (!cur.empty()) out.push_back(cur);
+  if (quoted) throw UserError(where + ": a double quote is not closed");
+  if (any) out.push_back(cur);
   return out;
 }
 
@@ -48,13 +57,14 @@ Experiment loadExperiment(const std::string& path) {
   if (!cfg.hasSection("batch")) throw UserError(path + ": no [batch] section");
   e.out_dir = cfg.getString("batch", "dir", "out/" + fs::path(path).stem().string());
   e.jobs = cfg.getInt("batch", "jobs", 0, 0, 4096);
-  e.methods = words(cfg.getString("batch", "methods", "dpslam rbpf"));
+  e.methods =
+      words(cfg.getString("batch", "methods", "dpslam rbpf"), cfg.where("batch", "methods"));
   if (e.methods.empty()) throw UserError(cfg.where("batch", "methods") + ": empty");
   for (const auto& m : e.methods)
     if (std::find(kMethods.begin(), kMethods.end(), m) == kMethods.end())
       throw UserError(cfg.where("batch", "methods") + ": '" + m +
                       "' is not a method (dpslam, rbpf)");
-  e.seeds = words(cfg.getString("batch", "seeds", "1"));
+  e.seeds = words(cfg.getString("batch", "seeds", "1"), cfg.where("batch", "seeds"));
   if (e.seeds.empty()) throw UserError(cfg.where("batch", "seeds") + ": empty");
   for (const auto& s : e.seeds) {
     char* end = nullptr;
@@ -67,7 +77,8 @@ Experiment loadExperiment(const std::string& path) {
   for (const auto& s : cfg.sections())
     if (s.rfind("dataset.", 0) == 0) dataset_names.push_back(s.substr(8));
   if (cfg.has("batch", "datasets")) {
-    const auto listed = words(cfg.getString("batch", "datasets", ""));
+    const auto listed =
+        words(cfg.getString("batch", "datasets", ""), cfg.where("batch", "datasets"));
     for (const auto& d : listed)
       if (std::find(dataset_names.begin(), dataset_names.end(), d) == dataset_names.end())
         throw UserError(cfg.where("batch", "datasets") + ": no [dataset." + d + "] section");
@@ -82,7 +93,7 @@ Experiment loadExperiment(const std::string& path) {
     default_config = (base / default_config).lexically_normal().string();
   const auto setWords = [&](const std::string& sec) {
     std::vector<std::string> out;
-    for (const auto& a : words(cfg.getString(sec, "set", ""))) {
+    for (const auto& a : words(cfg.getString(sec, "set", ""), cfg.where(sec, "set"))) {
       if (a.find('.') == std::string::npos || a.find('=') == std::string::npos)
         throw UserError(cfg.where(sec, "set") + ": '" + a + "' is not SECTION.key=value");
       out.push_back(a);
@@ -130,7 +141,7 @@ Experiment loadExperiment(const std::string& path) {
     if (p.name.empty() || p.name == "seed")
       throw UserError(path + ": [" + s + "]: the name '" + p.name +
                       "' is reserved (seeds go in [batch] seeds)");
-    p.values = words(cfg.requireString(s, "values"));
+    p.values = words(cfg.requireString(s, "values"), cfg.where(s, "values"));
     for (std::size_t i = 0; i < p.values.size(); ++i)
       for (std::size_t j = 0; j < i; ++j)
         if (p.values[i] == p.values[j])

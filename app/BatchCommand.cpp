@@ -88,7 +88,7 @@ The experiment file (see config/batch-track.ini, which documents every key):
                    seeds = 1 2 3, dir, jobs, config (every dataset's default config), set
                    (overrides of every dataset, before its own)
   [dataset.NAME]   config = a 'dpslam compare' config (log, both methods' settings, ground
-                   truth); set = SECTION.key=value ... (overrides, no spaces in values);
+                   truth); set = SECTION.key=value ... (overrides; "a=b c" keeps blanks);
                    simulate = a 'dpslam simulate' config: each seed's runs read the data it
                    simulates with simulation.seed = the seed (input.log, [groundtruth]
                    trajectory and map, filter.initial_pose = its start pose, MRPT's grid

@@ -385,8 +385,10 @@ TEST(BatchShipped, ExperimentFilesAreValid) {
     std::string err;
     const int rc =
         dpslam("batch " + e.path().string() + " --list --out " + (d / "out").string(), d, &err);
-    const bool needs_shared = slurp(e.path()).find("compare-intel") != std::string::npos ||
-                              slurp(e.path()).find("compare-mit-csail") != std::string::npos;
+    const std::string text = slurp(e.path());
+    const bool needs_shared = text.find("compare-intel") != std::string::npos ||
+                              text.find("compare-mit-csail") != std::string::npos ||
+                              text.find("shared/datasets/carmen/") != std::string::npos;
     if (rc != 0 && needs_shared && !shared) {
       EXPECT_NE(err.find("shared/datasets/carmen/"), std::string::npos) << err;
       EXPECT_NE(err.find("no such file"), std::string::npos) << err;

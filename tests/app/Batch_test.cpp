@@ -138,6 +138,34 @@ TEST(Batch, ExperimentErrorsNameTheKey) {
   EXPECT_EQ(err(limit), "no error");
 }
 
+// A set value may quote an override holding blanks (a log path with spaces, a start pose):
+// it reaches the run as one override, quotes removed; an unclosed quote names the key.
+TEST(Batch, QuotedOverridesKeepTheirBlanks) {
+  const fs::path d = tempDir("quoted");
+  const Experiment e = loadExperiment(
+      writeExperiment(d, "[batch]\nmethods = dpslam\n[dataset.a]\nconfig = " + kCompareCfg +
+                             "\nset = \"input.log=/a b/c d.rawlog\" input.max_steps=10, "
+                             "\"filter.initial_pose=6 4 0\"\n"));
+  const auto runs = expandRuns(e);
+  ASSERT_EQ(runs.size(), 1u);
+  const std::vector<std::string> want = {"input.log=/a b/c d.rawlog",
+                                         "input.max_steps=10",
+                                         "filter.initial_pose=6 4 0",
+                                         "filter.seed=1",
+                                         "rbpf.seed=1",
+                                         "filter.threads=1"};
+  EXPECT_EQ(runs[0].overrides, want);
+  try {
+    loadExperiment(writeExperiment(
+        d, "[batch]\n[dataset.a]\nconfig = " + kCompareCfg + "\nset = \"input.max_steps=10\n"));
+    ADD_FAILURE() << "an unclosed quote was accepted";
+  } catch (const UserError& err) {
+    EXPECT_NE(std::string(err.what()).find("[dataset.a] set: a double quote is not closed"),
+              std::string::npos)
+        << err.what();
+  }
+}
+
 void writeText(const fs::path& p, const std::string& s) {
   std::ofstream(p) << s;
 }
