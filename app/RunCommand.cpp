@@ -229,6 +229,7 @@ int runCommand(const Args& args) {
     sm.set("method", s.scan_match_mixture > 0 ? "mixture" : "icp");
     if (s.scan_match_mixture > 0) sm.set("mixture_fraction", s.scan_match_mixture);
     sm.set("refined_steps", matched.refined);
+    sm.set("degenerate_steps", matched.degenerate);
     sm.set("rejected_steps", matched.rejected);
     sm.set("skipped_steps", matched.skipped);
     summary.set("scan_matching", sm);

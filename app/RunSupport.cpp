@@ -146,6 +146,8 @@ void loadInputSettings(Config& cfg, const std::string& config_path, RunSettings&
       cfg.getDouble("input", "scan_match_max_correction_rad", d.max_correction_rad, 0, 3.15);
   s.scan_match.min_goodness =
       cfg.getDouble("input", "scan_match_min_goodness", d.min_goodness, 0, 1);
+  s.scan_match.degenerate_ratio =
+      cfg.getDouble("input", "scan_match_degenerate_ratio", d.degenerate_ratio, 0, 1);
 }
 
 void requireLogFile(const RunSettings& s) {

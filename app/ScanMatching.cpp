@@ -105,7 +105,11 @@ long nearest(const ScanPoints& ref, double x, double y, double max_d) {
 struct MatchResult {
   dpmap::Pose2 pose;
   double matched_fraction = 0;
-  bool well_constrained = false;
+  /// The translation's information: the weakest direction's share of the strongest's (0 when
+  /// nothing constrains it), and that direction.
+  double ratio = 0;
+  Eigen::Vector2d weak{1, 0};
+  bool pinned = false;  ///< some direction of the translation is constrained at all
 };
 
 /// Point-to-line ICP (Gauss-Newton on the distances of `cur`'s points, moved by the pose, to
@@ -140,8 +144,8 @@ MatchResult align(const ScanPoints& ref, const ScanPoints& cur, const dpmap::Pos
     x = {x.x_m + d(0), x.y_m + d(1), dpmap::wrapAngle(x.theta_rad + d(2))};
     if (it >= 10 && std::abs(d(0)) + std::abs(d(1)) < 1e-5 && std::abs(d(2)) < 1e-6) break;
   }
-  // Quality: the share of points lying on a reference surface; and whether every direction of
-  // the pose is pinned down (a featureless corridor leaves its axis free).
+  // Quality: the share of points lying on a reference surface; and how well each direction of
+  // the translation is pinned down (a featureless corridor leaves its axis free).
   const double c = std::cos(x.theta_rad), s = std::sin(x.theta_rad);
   std::size_t on = 0;
   for (const Point& q : cur.p) {
@@ -156,7 +160,9 @@ MatchResult align(const ScanPoints& ref, const ScanPoints& cur, const dpmap::Pos
   const double ev_min = es.eigenvalues()(0), ev_max = es.eigenvalues()(1);
   r.pose = x;
   r.matched_fraction = static_cast<double>(on) / static_cast<double>(cur.p.size());
-  r.well_constrained = ev_max > 0 && ev_min > 0.02 * ev_max;
+  r.pinned = ev_max > 0;
+  r.ratio = r.pinned ? std::max(0.0, ev_min) / ev_max : 0;
+  r.weak = es.eigenvectors().col(0);
   return r;
 }
 
@@ -174,13 +180,22 @@ std::vector<dpmap::Pose2> matchedIncrements(const Log& log, const ScanMatchOptio
     const bool cur_ok = scanPoints(log.steps[t], o, cur);
     if (prev_ok && cur_ok) {
       const MatchResult m = align(prev, cur, u);
-      const dpmap::Pose2& v = m.pose;
+      dpmap::Pose2 v = m.pose;
+      // Along a weakly constrained direction the match's translation is whatever the points'
+      // sampling made it: the odometry's is kept there.
+      const bool degenerate = m.ratio < o.degenerate_ratio;
+      if (degenerate && v.isFinite()) {
+        const double along = (v.x_m - u.x_m) * m.weak.x() + (v.y_m - u.y_m) * m.weak.y();
+        v.x_m -= along * m.weak.x();
+        v.y_m -= along * m.weak.y();
+      }
       const double dt = std::hypot(v.x_m - u.x_m, v.y_m - u.y_m);
       const double da = std::abs(dpmap::wrapAngle(v.theta_rad - u.theta_rad));
-      if (v.isFinite() && m.well_constrained && m.matched_fraction >= o.min_goodness &&
+      if (v.isFinite() && m.pinned && m.matched_fraction >= o.min_goodness &&
           dt <= o.max_correction_m && da <= o.max_correction_rad) {
         increments[t] = v;
         ++st.refined;
+        st.degenerate += degenerate;
       } else {
         ++st.rejected;
       }

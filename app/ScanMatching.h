@@ -18,12 +18,18 @@ struct ScanMatchOptions {
   double min_goodness = 0.5;        ///< ICP's share of matched points needed to accept
   std::size_t min_points = 20;      ///< scans with fewer valid readings keep the odometry
   double max_point_range_m = 30.0;  ///< readings further away are not matched
+  /// Where the match leaves a direction of the translation weakly constrained (a corridor's
+  /// axis: its information below this share of the strongest direction's), the increment keeps
+  /// the odometry's translation along it and takes the match's in the other direction and its
+  /// rotation (Zhang, Kaess & Singh 2016's solution remapping for degenerate problems).
+  double degenerate_ratio = 0.1;
 };
 
 struct ScanMatchStats {
-  std::size_t refined = 0;   ///< increments replaced by the scan match
-  std::size_t rejected = 0;  ///< matches refused (poor goodness, correction too large)
-  std::size_t skipped = 0;   ///< steps without two usable scans
+  std::size_t refined = 0;     ///< increments replaced by the scan match
+  std::size_t degenerate = 0;  ///< of those, kept the odometry along a weak direction
+  std::size_t rejected = 0;    ///< matches refused (poor goodness, correction too large)
+  std::size_t skipped = 0;     ///< steps without two usable scans
 };
 
 /// Rewrites `log`'s cumulative odometry from its refined increments (the first reading is

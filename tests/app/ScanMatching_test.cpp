@@ -43,14 +43,14 @@ double castRay(const std::vector<Box>& boxes, double ox, double oy, double dx, d
 /// A 12 x 8 m room with two pillars: not symmetric, so scans pin the pose down.
 const std::vector<Box> kRoom = {{0, 0, 12, 8}, {4, 2, 5, 3}, {8, 5, 8.6, 6.5}};
 
-LaserScan scanAt(const dpmap::Pose2& p) {
+LaserScan scanAt(const dpmap::Pose2& p, const std::vector<Box>& world = kRoom) {
   LaserScan s;
   s.angle_min_rad = -M_PI / 2;
   s.angle_step_rad = M_PI / 180;
   s.max_range_m = 30;
   for (int i = 0; i < 181; ++i) {
     const double a = p.theta_rad + s.angle_min_rad + i * s.angle_step_rad;
-    const double r = castRay(kRoom, p.x_m, p.y_m, std::cos(a), std::sin(a));
+    const double r = castRay(world, p.x_m, p.y_m, std::cos(a), std::sin(a));
     s.ranges_m.push_back(static_cast<float>(std::min(r, 30.0)));
     s.valid.push_back(r < 30.0);
   }
@@ -153,6 +153,37 @@ TEST(ScanMatching, OneStepIsRecoveredToTheMillimetre) {
   EXPECT_NEAR(mu.x_m, tu.x_m, 1e-3);
   EXPECT_NEAR(mu.y_m, tu.y_m, 1e-3);
   EXPECT_NEAR(mu.theta_rad, tu.theta_rad, 1e-3);
+}
+
+TEST(ScanMatching, ACorridorsAxisKeepsTheOdometrysTranslation) {
+  // Two straight walls 2 m apart, longer than the laser's reach, with one shallow door recess:
+  // a scan pins down the robot's distance to the walls and its heading well, and the axis
+  // only through the recess's two edges. The odometry reads 16 cm ahead where the robot drove
+  // 10 cm, 3 cm to the side and turned 0.02 rad; the match keeps the odometry's 16 cm along
+  // the axis and takes the side step and the turn from the scans.
+  const std::vector<Box> corridor = {
+      {-60, 0, 60, 0.2}, {-60, 2.2, 5, 2.4}, {6, 2.2, 60, 2.4}, {4.9, 2.4, 6.1, 2.6}};
+  const dpmap::Pose2 a{0, 1.2, 0}, b = a.compose({0.10, 0.03, 0.02});
+  Log two;
+  for (const dpmap::Pose2& p : {a, b}) {
+    LogStep st;
+    st.has_laser = true;
+    st.laser = scanAt(p, corridor);
+    two.steps.push_back(st);
+  }
+  two.steps[0].odometry = a;
+  two.steps[1].odometry = a.compose({0.16, 0.0, 0.0});
+  const ScanMatchStats st = scanMatchOdometry(two, ScanMatchOptions{});
+  EXPECT_EQ(st.refined, 1u) << st.rejected << " rejected, " << st.skipped << " skipped";
+  EXPECT_EQ(st.degenerate, 1u);
+  const dpmap::Pose2 mu = two.steps[0].odometry.between(two.steps[1].odometry);
+  EXPECT_NEAR(mu.x_m, 0.16, 2e-3);
+  EXPECT_NEAR(mu.y_m, 0.03, 2e-3);
+  EXPECT_NEAR(mu.theta_rad, 0.02, 1e-3);
+  // In the room with pillars every direction is pinned down: nothing is kept from the odometry.
+  std::vector<dpmap::Pose2> truth;
+  Log room = simulatedLog(truth);
+  EXPECT_EQ(scanMatchOdometry(room, ScanMatchOptions{}).degenerate, 0u);
 }
 
 }  // namespace
