@@ -469,8 +469,10 @@ class LoopCloser {
         continue;
       }
       bool agreed = false;
+      // Only a closure found at an earlier keyframe confirms: two matches of one keyframe's
+      // query against neighbouring references agree whatever the truth.
       for (auto q = pending_.begin(); q != pending_.end();)
-        if (agree(q->edge, e)) {
+        if (q->keyframe < j && agree(q->edge, e)) {
           join(q->edge);
           q = pending_.erase(q);
           agreed = true;

@@ -121,6 +121,24 @@ TEST(PathLoopClosure, ConfirmedClosuresStillCloseTheRing) {
   EXPECT_EQ(at_once.closures_unconfirmed, 0u);  // without confirmation nothing waits
 }
 
+TEST(PathLoopClosure, OneKeyframesMatchesDoNotConfirmEachOther) {
+  // Round the ring, the path ending just as it reaches its start: one keyframe comes back,
+  // and its query matches the neighbouring references there alike (3 closures at once). With
+  // confirm_keyframes those wait for a later keyframe's, which never comes, so nothing joins
+  // the graph (two matches of the same query used to confirm each other: 2 joined).
+  const OccupancyWorld world = ringCorridor();
+  const std::vector<Pose2> truth = route(38.5);
+  const std::vector<Pose2> path = drifted(truth, 0.006);
+  const auto at_once = closeLoops(path, readings(world, truth));
+  ASSERT_GE(at_once.closures_accepted, 2u) << "the last keyframe should match more than once";
+  dpslam::models::PathLoopClosureOptions o;
+  o.confirm_keyframes = 5;
+  const auto result = closeLoops(path, readings(world, truth), o);
+  EXPECT_EQ(result.closures_accepted, 0u);
+  EXPECT_EQ(result.closures_unconfirmed, at_once.closures_accepted);
+  EXPECT_EQ(result.poses.back().x_m, path.back().x_m);
+}
+
 TEST(PathLoopClosure, ALoopThatClosesAsTheLogEndsIsClosed) {
   // Round the ring (39.2 m) and 1.5 m on: the path's start cuts the first keyframes' long
   // multiscans and its end the last ones', so the matches need the references that saw the
