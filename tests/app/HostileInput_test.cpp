@@ -22,7 +22,6 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <thread>
 #include <vector>
 
 namespace fs = std::filesystem;
@@ -340,23 +339,25 @@ TEST(HostileInput, EvalCoordinatesBeyondAnyPathAreRefused) {
 
 TEST(HostileInput, ASecondRunIntoTheSameOutIsRefusedWhileTheFirstWrites) {
   // The second run used to exit 0, and the first then failed renaming its outputs and wrote
-  // "failed" over the second's result (issue 30, item 6).
+  // "failed" over the second's result (issue 30, item 6). The first run is held stopped
+  // (SIGSTOP) while the second tries, so the overlap does not depend on the machine's speed.
   const fs::path dir = tempDir("two_writers");
   const fs::path out = dir / "out";
   fs::create_directories(dir / "first");
-  Result first;
-  std::thread t([&] {
-    first = runDpslam({"run", kDefault, "--set", "input.max_steps=300", "--set",
-                       "output.progress=off", "--out", out.string()},
-                      dir / "first");
-  });
-  // Until the first run has started writing (its summary.json says it is running).
-  const auto t0 = std::chrono::steady_clock::now();
-  while (slurp(out / "summary.json").find("\"running\"") == std::string::npos &&
-         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30))
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  const Result second = runDpslam(shortRun(out, {}), dir);
-  t.join();
+  Result second;
+  bool tried = false;
+  const Result first = dpslam::test::runBounded(
+      {"run", kDefault, "--set", "input.max_steps=300", "--set", "filter.particles=10", "--set",
+       "output.progress=off", "--out", out.string()},
+      dir / "first", kTimeoutS, kAddressSpaceBytes, std::chrono::milliseconds(5),
+      [&](pid_t pid, double) {
+        if (tried || slurp(out / "summary.json").find("\"running\"") == std::string::npos) return;
+        ::kill(pid, SIGSTOP);
+        second = runDpslam(shortRun(out, {}), dir);
+        ::kill(pid, SIGCONT);
+        tried = true;
+      });
+  ASSERT_TRUE(tried) << "the first run ended before its summary said it was running: " << first.err;
   expectRefused(second, {out.string() + ": another dpslam run is writing into this folder"});
   EXPECT_EQ(first.code, 0) << first.err;
   EXPECT_NE(slurp(out / "summary.json").find("\"status\": \"completed\""), std::string::npos);
