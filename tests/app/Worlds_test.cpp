@@ -85,3 +85,22 @@ TEST(Worlds, GeneratedWorldKeysAreChecked) {
   fails("--set sensor_noise.sonar_outlier_prob=2", "sonar_outlier_prob");
   fs::remove_all(d);
 }
+
+// config/worlds/real/: real buildings' maps (datasets/worlds/) driven along recorded routes.
+TEST(Worlds, EveryRealBuildingConfigSimulatesASliceOfItsRoute) {
+  size_t n = 0;
+  for (const auto& e : fs::directory_iterator(kWorlds / "real")) {
+    if (e.path().extension() != ".ini") continue;
+    const std::string name = e.path().stem().string();
+    const fs::path d = dpslam::test::scratchDir("dpslam_worlds_test_real_", name);
+    const Result r =
+        simulate(e.path(), d, "--set simulation.end_after_s=20 --set simulation.seed=2");
+    EXPECT_EQ(r.code, 0) << name << ": " << r.err;
+    EXPECT_NE(r.out.find("without echo"), std::string::npos) << name << ": " << r.out;
+    EXPECT_TRUE(fs::exists(d / "out" / (name + ".rawlog"))) << name;
+    EXPECT_NE(r.out.find(name + ": 201 steps"), std::string::npos) << name << ": " << r.out;
+    fs::remove_all(d);
+    ++n;
+  }
+  EXPECT_GE(n, 1u);
+}
