@@ -36,6 +36,30 @@ Result simulate(const fs::path& ini, const fs::path& dir, const std::string& set
   return r;
 }
 
+// Simulates a 20 s slice of every world config in `folder` and checks its outputs; a generated
+// world also says so. Returns how many configs it ran.
+size_t simulateEverySlice(const fs::path& folder, bool generated) {
+  size_t n = 0;
+  for (const auto& e : fs::directory_iterator(folder)) {
+    if (e.path().extension() != ".ini") continue;
+    const std::string name = e.path().stem().string();
+    const fs::path d = dpslam::test::scratchDir("dpslam_worlds_test_", name);
+    const Result r =
+        simulate(e.path(), d, "--set simulation.end_after_s=20 --set simulation.seed=2");
+    EXPECT_EQ(r.code, 0) << name << ": " << r.err;
+    if (generated) {
+      EXPECT_NE(r.out.find("generated world:"), std::string::npos) << name << ": " << r.out;
+    }
+    EXPECT_NE(r.out.find("without echo"), std::string::npos) << name << ": " << r.out;
+    EXPECT_TRUE(fs::exists(d / "out" / (name + ".rawlog"))) << name;
+    // 20 s at 10 Hz, plus the start.
+    EXPECT_NE(r.out.find(name + ": 201 steps"), std::string::npos) << name << ": " << r.out;
+    fs::remove_all(d);
+    ++n;
+  }
+  return n;
+}
+
 }  // namespace
 
 TEST(Worlds, TheTenWorldConfigsExist) {
@@ -48,23 +72,7 @@ TEST(Worlds, TheTenWorldConfigsExist) {
 }
 
 TEST(Worlds, EveryWorldConfigSimulatesASliceOfItsRoute) {
-  size_t n = 0;
-  for (const auto& e : fs::directory_iterator(kWorlds)) {
-    if (e.path().extension() != ".ini") continue;
-    const std::string name = e.path().stem().string();
-    const fs::path d = dpslam::test::scratchDir("dpslam_worlds_test_", name);
-    const Result r =
-        simulate(e.path(), d, "--set simulation.end_after_s=20 --set simulation.seed=2");
-    EXPECT_EQ(r.code, 0) << name << ": " << r.err;
-    EXPECT_NE(r.out.find("generated world:"), std::string::npos) << name << ": " << r.out;
-    EXPECT_NE(r.out.find("without echo"), std::string::npos) << name << ": " << r.out;
-    EXPECT_TRUE(fs::exists(d / "out" / (name + ".rawlog"))) << name;
-    // 20 s at 10 Hz, plus the start.
-    EXPECT_NE(r.out.find(name + ": 201 steps"), std::string::npos) << name << ": " << r.out;
-    fs::remove_all(d);
-    ++n;
-  }
-  EXPECT_GE(n, 10u);
+  EXPECT_GE(simulateEverySlice(kWorlds, true), 10u);
 }
 
 TEST(Worlds, GeneratedWorldKeysAreChecked) {
@@ -88,19 +96,5 @@ TEST(Worlds, GeneratedWorldKeysAreChecked) {
 
 // config/worlds/real/: real buildings' maps (datasets/worlds/) driven along recorded routes.
 TEST(Worlds, EveryRealBuildingConfigSimulatesASliceOfItsRoute) {
-  size_t n = 0;
-  for (const auto& e : fs::directory_iterator(kWorlds / "real")) {
-    if (e.path().extension() != ".ini") continue;
-    const std::string name = e.path().stem().string();
-    const fs::path d = dpslam::test::scratchDir("dpslam_worlds_test_real_", name);
-    const Result r =
-        simulate(e.path(), d, "--set simulation.end_after_s=20 --set simulation.seed=2");
-    EXPECT_EQ(r.code, 0) << name << ": " << r.err;
-    EXPECT_NE(r.out.find("without echo"), std::string::npos) << name << ": " << r.out;
-    EXPECT_TRUE(fs::exists(d / "out" / (name + ".rawlog"))) << name;
-    EXPECT_NE(r.out.find(name + ": 201 steps"), std::string::npos) << name << ": " << r.out;
-    fs::remove_all(d);
-    ++n;
-  }
-  EXPECT_GE(n, 1u);
+  EXPECT_GE(simulateEverySlice(kWorlds / "real", false), 1u);
 }
