@@ -62,8 +62,9 @@ std::string poseText(const RunSettings& s) {
 namespace {
 
 // The sections of a `dpslam run` config (config/default.ini).
-const std::vector<std::string> kRunSections = {"input",  "filter", "motion",    "sensor",
-                                               "output", "limits", "hierarchy", "high_sensor"};
+const std::vector<std::string> kRunSections = {"input",  "filter",       "motion",
+                                               "sensor", "loop_closure", "output",
+                                               "limits", "hierarchy",    "high_sensor"};
 
 bool isRunSection(const std::string& s) {
   return std::find(kRunSections.begin(), kRunSections.end(), s) != kRunSections.end();

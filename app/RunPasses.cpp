@@ -52,7 +52,11 @@ Json loopClosureSummary(const models::PathLoopClosureResult& closed) {
   lc.set("closures_accepted", closed.closures_accepted);
   lc.set("closures_dropped", closed.closures_dropped);
   lc.set("closures_unconfirmed", closed.closures_unconfirmed);
-  lc.set("applied", closed.closures_accepted > closed.closures_dropped);
+  lc.set("rectilinear_walls", closed.rectilinear_used);
+  lc.set("rectilinear_keyframes", closed.rectilinear_keyframes);
+  lc.set("rectilinear_share", closed.rectilinear_share);
+  lc.set("rectilinear_axis_rad", closed.rectilinear_axis_rad);
+  lc.set("applied", closed.closures_accepted > closed.closures_dropped || closed.rectilinear_used);
   return lc;
 }
 

@@ -225,6 +225,9 @@ RunSettings loadRunSettings(Config& cfg, const std::string& config_path) {
   s.loop_closure_opts.confirm_keyframes = static_cast<std::size_t>(
       cfg.getInt("loop_closure", "confirm_keyframes",
                  static_cast<long>(s.loop_closure_opts.confirm_keyframes), 0, 100));
+  s.loop_closure_opts.rectilinear =
+      cfg.getChoice("loop_closure", "rectilinear_walls",
+                    s.loop_closure_opts.rectilinear ? "auto" : "off", {"auto", "off"}) == "auto";
   s.sensor_model = parseSensorModel(cfg.getChoice("sensor", "model", "penetration",
                                                   {"thesis-binary", "penetration", "sonar-cone"}));
   SensorSettings defaults;

@@ -18,8 +18,11 @@ namespace {
 using dpmap::Pose2;
 using Points = std::vector<Eigen::Vector2f>;
 
-constexpr double kTurnTravelM = 0.2;  ///< a radian turned counts as this much travel
-constexpr int kCoarse = 4;            ///< the coarse grid's cell is this many fine cells
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kTurnTravelM = 0.2;
+constexpr double kAxisSigmaRad = 0.003;  ///< the least certainty of the start's axis  ///< a radian
+                                         ///< turned counts as this much travel
+constexpr int kCoarse = 4;               ///< the coarse grid's cell is this many fine cells
 /// A reference cut short by the path's ends is used if it saw this share of the query.
 constexpr double kMinCovered = 0.95;
 constexpr double kViewSpacingM = 0.25;  ///< the reference's viewpoints for that test
@@ -272,8 +275,13 @@ class LoopCloser {
     PathLoopClosureResult result;
     result.keyframes = kf_.size();
     graph_.addNode(path_[kf_[0]]);
+    if (o_.rectilinear) {
+      findWalls();
+      addWallHeading(0);
+    }
     for (std::size_t j = 1; j < kf_.size(); ++j) {
       addKeyframe(j);
+      if (o_.rectilinear) addWallHeading(j);
       std::vector<PoseEdge> found;
       for (const std::size_t i : candidates(j)) {
         ++result.matches_tried;
@@ -286,7 +294,18 @@ class LoopCloser {
       last_closure_arc_ = arc_[kf_[j]];
     }
     result.closures_unconfirmed = unconfirmed_ + pending_.size();
-    result.poses = result.closures_accepted > result.closures_dropped
+    if (heading_factors_ > 0) {
+      // The axis was held where the start's walls put it while the walls were matched to it;
+      // now every wall and the path's increments from the start estimate it together.
+      graph_.releaseAxis();
+      graph_.optimize({30, 1e-6, 3.0});
+    }
+    result.rectilinear_share = wall_points_ > 0 ? axis_points_ / wall_points_ : 0;
+    result.rectilinear_used = o_.rectilinear && heading_factors_ > 0 &&
+                              result.rectilinear_share >= o_.rectilinear_min_share;
+    result.rectilinear_keyframes = heading_factors_;
+    result.rectilinear_axis_rad = std::fmod(graph_.axis() + 2 * kPi, kPi / 2);
+    result.poses = result.closures_accepted > result.closures_dropped || result.rectilinear_used
                        ? followKeyframes(path_, arc_, kf_, graph_.poses())
                        : path_;
     return result;
@@ -303,6 +322,76 @@ class LoopCloser {
          diagonalInformation(std::max(0.005, o_.path_sigma_xy_m_per_m * std::sqrt(d)),
                              std::max(0.002, o_.path_sigma_theta_rad_per_m * std::sqrt(d))),
          true});
+  }
+
+  /// Every keyframe's straight walls, and the building's axis: the rectilinear direction the
+  /// walls of the path's first rectilinear_axis_from_m share most (the path has drifted least
+  /// there), from the keyframes whose stretch of readings the path's start does not cut short.
+  void findWalls() {
+    walls_.resize(kf_.size());
+    std::vector<double> angles, weights;
+    for (std::size_t k = 0; k < kf_.size(); ++k) {
+      walls_[k] = wallLines(
+          multiscan(path_, points_, arc_, kf_[k], o_.walls_half_length_m, 2 * o_.cell_m), o_.walls);
+      if ((arc_[kf_[k]] > o_.rectilinear_axis_from_m || !whole(k, o_.walls_half_length_m)) &&
+          !angles.empty())
+        continue;
+      for (const WallLine& w : walls_[k]) {
+        angles.push_back(path_[kf_[k]].theta_rad + w.angle_rad);
+        weights.push_back(1 / (w.sigma_rad * w.sigma_rad));
+      }
+    }
+    // The mode: the line direction that most lines (by weight) lie within half the gate of;
+    // then the mean of those within the gate, twice (a wall that is not along the axis, or
+    // clutter taken for a line, would pull a plain mean off).
+    double axis = 0, support = -1;
+    for (const double candidate : angles) {
+      double near = 0;
+      for (std::size_t i = 0; i < angles.size(); ++i)
+        if (std::abs(rectilinearResidual(angles[i], candidate)) <= o_.rectilinear_gate_rad / 2)
+          near += weights[i];
+      if (near > support) {
+        support = near;
+        axis = candidate;
+      }
+    }
+    for (int pass = 0; pass < 2; ++pass) {
+      std::vector<double> near, near_w;
+      for (std::size_t i = 0; i < angles.size(); ++i)
+        if (std::abs(rectilinearResidual(angles[i], axis)) <= o_.rectilinear_gate_rad) {
+          near.push_back(angles[i]);
+          near_w.push_back(weights[i]);
+        }
+      if (near.empty()) break;
+      axis = rectilinearAxis(near, near_w);
+    }
+    double info = 0;
+    for (std::size_t i = 0; i < angles.size(); ++i)
+      if (std::abs(rectilinearResidual(angles[i], axis)) <= o_.rectilinear_gate_rad)
+        info += weights[i];
+    // While the walls are matched to it, the axis stays near where the start's walls put it.
+    graph_.setAxis(axis, std::max(info, 1 / (kAxisSigmaRad * kAxisSigmaRad)));
+  }
+
+  /// Keyframe j's walls along the axis (within the gate at the graph's estimate of its
+  /// heading) set its heading: one edge from the first keyframe, the gauge, that holds only
+  /// the heading. The graph is solved, so that the next keyframe's estimate starts from it.
+  void addWallHeading(std::size_t j) {
+    const double theta = graph_.poses()[j].theta_rad;
+    double info = 0, pull = 0;
+    for (const WallLine& w : walls_[j]) {
+      wall_points_ += static_cast<double>(w.points);
+      const double r = rectilinearResidual(theta + w.angle_rad, graph_.axis());
+      if (std::abs(r) > o_.rectilinear_gate_rad) continue;
+      axis_points_ += static_cast<double>(w.points);
+      info += 1 / (w.sigma_rad * w.sigma_rad);
+      pull += r / (w.sigma_rad * w.sigma_rad);
+    }
+    if (info == 0) return;
+    // theta + angle - axis, the walls' mean residual r: the offset that leaves r at theta.
+    graph_.addAxisHeading({j, pull / info - theta + graph_.axis(), info});
+    ++heading_factors_;
+    graph_.optimize({30, 1e-6, 3.0});
   }
 
   /// The search window round a prediction: it grows with the travel since the last closure.
@@ -520,6 +609,9 @@ class LoopCloser {
   std::size_t last_closure_kf_ = 0;
   std::size_t unconfirmed_ = 0;  ///< closures found that no later one confirmed
   double last_closure_arc_ = 0;
+  std::vector<std::vector<WallLine>> walls_;  ///< each keyframe's straight walls
+  double wall_points_ = 0, axis_points_ = 0;  ///< the walls' points, and those along the axis
+  std::size_t heading_factors_ = 0;
 };
 
 }  // namespace
@@ -529,7 +621,15 @@ PathLoopClosureResult closeLoops(const std::vector<Pose2>& path, const std::vect
   if (points.size() != path.size())
     throw dpmap::InvalidArgument("closeLoops: a reading set per pose is needed");
   if (path.size() < 2) return PathLoopClosureResult{path};
-  return LoopCloser(path, points, options).run();
+  PathLoopClosureResult closed = LoopCloser(path, points, options).run();
+  if (!options.rectilinear || closed.rectilinear_used) return closed;
+  // The walls do not say the building is rectilinear: the path is closed without them.
+  PathLoopClosureOptions without = options;
+  without.rectilinear = false;
+  PathLoopClosureResult plain = LoopCloser(path, points, without).run();
+  plain.rectilinear_share = closed.rectilinear_share;
+  plain.rectilinear_axis_rad = closed.rectilinear_axis_rad;
+  return plain;
 }
 
 }  // namespace dpslam::models

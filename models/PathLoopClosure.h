@@ -14,6 +14,7 @@
 /// solution moves the keyframes; every step of the path follows its keyframes.
 
 #include "dpmap/Types.h"
+#include "models/WallLines.h"
 
 #include <Eigen/Core>
 
@@ -50,6 +51,21 @@ struct PathLoopClosureOptions {
   /// confirm_xy_m and confirm_theta_rad of each other. 0: every closure joins at once.
   std::size_t confirm_keyframes = 0;
   double confirm_xy_m = 0.3, confirm_theta_rad = 0.1;
+  /// Rectilinear walls (WallLines.h): each keyframe's straight walls, among its readings of
+  /// walls_half_length_m of path either side, set its heading modulo 90° against the
+  /// building's axis. The axis starts where the walls of the path's first
+  /// rectilinear_axis_from_m put it (their mode), is held there while each keyframe's walls
+  /// within rectilinear_gate_rad of it join the graph, and is then estimated with the path.
+  /// Used only if the walls say the building is rectilinear: at least rectilinear_min_share of
+  /// the lines' points lie on lines within the gate; otherwise the path is closed without them.
+  bool rectilinear = false;
+  double rectilinear_gate_rad = 0.05;
+  double rectilinear_min_share = 0.5;
+  double rectilinear_axis_from_m = 10;  ///< the axis from the lines of this much path
+  /// A keyframe's walls are sought among the readings this far either side along the path
+  /// (placed by the path: a longer stretch bends with its heading drift).
+  double walls_half_length_m = 2;
+  WallLineOptions walls;
 };
 
 struct PathLoopClosureResult {
@@ -60,6 +76,12 @@ struct PathLoopClosureResult {
   std::size_t closures_dropped = 0;  ///< accepted by the match, refused by the graph
   /// Matched, but no closure at a later keyframe agreed with them: never joined the graph.
   std::size_t closures_unconfirmed = 0;
+  /// Rectilinear walls: whether they set the path's heading, the keyframes they set, the share
+  /// of the lines' points on lines along the axis, and the axis (rad, in [0, pi/2)).
+  bool rectilinear_used = false;
+  std::size_t rectilinear_keyframes = 0;
+  double rectilinear_share = 0;
+  double rectilinear_axis_rad = 0;
 };
 
 /// `path`: a pose per step (world frame); `points`: that step's readings with an echo, as

@@ -74,6 +74,15 @@ std::size_t PoseGraph2D::addEdge(const PoseEdge& edge) {
   return edges_.size() - 1;
 }
 
+std::size_t PoseGraph2D::addAxisHeading(const AxisHeadingEdge& edge) {
+  if (edge.node >= poses_.size() || !std::isfinite(edge.offset_rad) ||
+      !std::isfinite(edge.information) || edge.information <= 0)
+    throw dpmap::InvalidArgument("pose graph axis heading at node " + std::to_string(edge.node) +
+                                 ": not a node, or not a finite positive information");
+  axis_edges_.push_back(edge);
+  return axis_edges_.size() - 1;
+}
+
 double PoseGraph2D::chi2(std::size_t edge) const {
   const PoseEdge& e = edges_.at(edge);
   const Vec3 err = edgeError(e, poses_[e.from], poses_[e.to], nullptr, nullptr);
@@ -90,7 +99,10 @@ double PoseGraph2D::totalChi2() const {
 int PoseGraph2D::optimize(const PoseGraphSolveOptions& options) {
   const std::size_t n = poses_.size();
   if (n < 2) return 0;
-  const auto dim = static_cast<Eigen::Index>(3 * n);
+  // The axis, when a heading is measured against it, is one more unknown after the poses.
+  const bool with_axis = !axis_edges_.empty();
+  const auto axis_at = static_cast<int>(3 * n);
+  const auto dim = static_cast<Eigen::Index>(3 * n + (with_axis ? 1 : 0));
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
   int iteration = 0;
   while (iteration < options.max_iterations) {
@@ -115,6 +127,21 @@ int PoseGraph2D::optimize(const PoseGraphSolveOptions& options) {
       b.segment<3>(static_cast<Eigen::Index>(at[0])) += ja.transpose() * omega * err;
       b.segment<3>(static_cast<Eigen::Index>(at[1])) += jb.transpose() * omega * err;
     }
+    for (const AxisHeadingEdge& e : axis_edges_) {
+      const double err = dpmap::wrapAngle(poses_[e.node].theta_rad + e.offset_rad - axis_rad_);
+      const double w = huberWeight(err * err * e.information, options.huber_sigmas) * e.information;
+      const int at = static_cast<int>(3 * e.node + 2);
+      h.emplace_back(at, at, w);
+      h.emplace_back(at, axis_at, -w);
+      h.emplace_back(axis_at, at, -w);
+      h.emplace_back(axis_at, axis_at, w);
+      b(at) += w * err;
+      b(axis_at) -= w * err;
+    }
+    if (with_axis) {
+      h.emplace_back(axis_at, axis_at, axis_information_);
+      b(axis_at) += axis_information_ * dpmap::wrapAngle(axis_rad_ - prior_axis_rad_);
+    }
     for (int i = 0; i < 3; ++i) h.emplace_back(i, i, 1e12);  // the first node is the gauge
     Eigen::SparseMatrix<double> hm(dim, dim);
     hm.setFromTriplets(h.begin(), h.end());
@@ -130,6 +157,7 @@ int PoseGraph2D::optimize(const PoseGraphSolveOptions& options) {
       p.y_m += dx(static_cast<Eigen::Index>(3 * i + 1));
       p.theta_rad = dpmap::wrapAngle(p.theta_rad + dx(static_cast<Eigen::Index>(3 * i + 2)));
     }
+    if (with_axis) axis_rad_ = dpmap::wrapAngle(axis_rad_ + dx(axis_at));
     if (dx.lpNorm<Eigen::Infinity>() < options.tolerance) break;
   }
   return iteration;

@@ -21,6 +21,14 @@ struct PoseEdge {
   bool enabled = true;          ///< a disabled edge takes no part in the solution
 };
 
+/// A heading measured against a direction the graph estimates with its poses (a building's
+/// axis, from its walls): the error is theta(node) + offset - axis.
+struct AxisHeadingEdge {
+  std::size_t node = 0;
+  double offset_rad = 0;
+  double information = 1;  ///< inverse variance of the error
+};
+
 /// Options of PoseGraph2D::optimize.
 struct PoseGraphSolveOptions {
   int max_iterations = 30;
@@ -38,6 +46,18 @@ class PoseGraph2D {
   /// definite. Returns its index.
   std::size_t addEdge(const PoseEdge& edge);
 
+  /// Adds a heading edge against the graph's axis (estimated once the first such edge is in,
+  /// starting from `axis_rad` as given by setAxis). Returns its index.
+  std::size_t addAxisHeading(const AxisHeadingEdge& edge);
+  /// The axis's starting value, held there by a prior of this information (1 / rad², > 0).
+  void setAxis(double axis_rad, double information) {
+    axis_rad_ = prior_axis_rad_ = axis_rad;
+    axis_information_ = information;
+  }
+  /// From now on the axis has no prior: only the heading edges and the poses estimate it.
+  void releaseAxis() { axis_information_ = 0; }
+  double axis() const { return axis_rad_; }
+
   const std::vector<dpmap::Pose2>& poses() const { return poses_; }
   const std::vector<PoseEdge>& edges() const { return edges_; }
   void setEnabled(std::size_t edge, bool enabled) { edges_.at(edge).enabled = enabled; }
@@ -54,6 +74,8 @@ class PoseGraph2D {
  private:
   std::vector<dpmap::Pose2> poses_;
   std::vector<PoseEdge> edges_;
+  std::vector<AxisHeadingEdge> axis_edges_;
+  double axis_rad_ = 0, prior_axis_rad_ = 0, axis_information_ = 1;
 };
 
 }  // namespace dpslam::models

@@ -203,6 +203,13 @@ TEST(BatchSuite, CompareWithDpslamConfigUsesThatRunConfigAsItIs) {
   EXPECT_EQ(c.rbpf.seed, 7u);  // MRPT follows DP-SLAM's seed
   EXPECT_NE(c.dpslam_ini.find("threads = 1"), std::string::npos);
   EXPECT_NE(c.rbpf_ini.find("max_steps = 5"), std::string::npos);  // the shared [input]
+  // Every run section takes --set, [loop_closure] too (it went to the compare file and was
+  // refused there as an unknown key).
+  const CompareSetup lc = loadCompareSetup(
+      cfg, {"loop_closure.min_score=0.8", "loop_closure.rectilinear_walls=off"}, d.string());
+  EXPECT_EQ(lc.run.loop_closure_opts.min_score, 0.8);
+  EXPECT_FALSE(lc.run.loop_closure_opts.rectilinear);
+  EXPECT_TRUE(c.run.loop_closure_opts.rectilinear);  // default.ini: auto
 
   // The compare file may not hold DP-SLAM sections of its own.
   const std::string bad = write(d / "bad.ini", test::slurp(cfg) + "\n[filter]\nparticles = 10\n");
@@ -213,6 +220,9 @@ TEST(BatchSuite, CompareWithDpslamConfigUsesThatRunConfigAsItIs) {
   } catch (const UserError& e) {
     EXPECT_NE(std::string(e.what()).find("[filter]"), std::string::npos) << e.what();
   }
+  const std::string bad_lc =
+      write(d / "bad_lc.ini", test::slurp(cfg) + "\n[loop_closure]\nenabled = false\n");
+  EXPECT_THROW(loadCompareSetup(bad_lc, {}), UserError);
   // A misspelled key given with --set for the run config is named with that --set.
   try {
     loadCompareSetup(cfg, {"filter.particlez=3"});

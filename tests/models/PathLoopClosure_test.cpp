@@ -1,9 +1,11 @@
 #include "models/PathLoopClosure.h"
 
 #include "models/OccupancyWorld.h"
+#include "models/WallLines.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -127,11 +129,13 @@ TEST(PathLoopClosure, OneKeyframesMatchesDoNotConfirmEachOther) {
   // confirm_keyframes those wait for a later keyframe's, which never comes, so nothing joins
   // the graph (two matches of the same query used to confirm each other: 2 joined).
   const OccupancyWorld world = ringCorridor();
+  // (The walls would straighten the path, so that more keyframes match: left out here.)
   const std::vector<Pose2> truth = route(38.5);
   const std::vector<Pose2> path = drifted(truth, 0.006);
-  const auto at_once = closeLoops(path, readings(world, truth));
-  ASSERT_GE(at_once.closures_accepted, 2u) << "the last keyframe should match more than once";
   dpslam::models::PathLoopClosureOptions o;
+  o.rectilinear = false;
+  const auto at_once = closeLoops(path, readings(world, truth), o);
+  ASSERT_GE(at_once.closures_accepted, 2u) << "the last keyframe should match more than once";
   o.confirm_keyframes = 5;
   const auto result = closeLoops(path, readings(world, truth), o);
   EXPECT_EQ(result.closures_accepted, 0u);
@@ -159,17 +163,105 @@ TEST(PathLoopClosure, ALoopThatClosesAsTheLogEndsIsClosed) {
   EXPECT_LT(rmse(result.poses, truth), 0.1 * rmse(path, truth));
 }
 
-TEST(PathLoopClosure, APathThatNeverComesBackIsLeftAsItIs) {
+TEST(PathLoopClosure, APathThatNeverComesBackIsLeftAsItIsWithoutTheWalls) {
   const OccupancyWorld world = ringCorridor();
   const std::vector<Pose2> truth = route(30);
   const std::vector<Pose2> path = drifted(truth, 0.006);
-  const auto result = closeLoops(path, readings(world, truth));
+  dpslam::models::PathLoopClosureOptions o;
+  o.rectilinear = false;
+  const auto result = closeLoops(path, readings(world, truth), o);
   EXPECT_EQ(result.closures_accepted, 0u);
+  EXPECT_FALSE(result.rectilinear_used);
   ASSERT_EQ(result.poses.size(), path.size());
   for (std::size_t t = 0; t < path.size(); ++t) {
     EXPECT_EQ(result.poses[t].x_m, path[t].x_m);
     EXPECT_EQ(result.poses[t].theta_rad, path[t].theta_rad);
   }
+}
+
+TEST(PathLoopClosure, TheWallsOfARectilinearBuildingTakeOutAnOpenPathsHeadingDrift) {
+  // 30 m round the ring, not back at the start: no loop closes, but every straight wall the
+  // sonars see holds the heading modulo 90 degrees.
+  const OccupancyWorld world = ringCorridor();
+  const std::vector<Pose2> truth = route(30);
+  const std::vector<Pose2> path = drifted(truth, 0.006);
+  dpslam::models::PathLoopClosureOptions walls;
+  walls.rectilinear = true;
+  const auto result = closeLoops(path, readings(world, truth), walls);
+  EXPECT_EQ(result.closures_accepted, 0u);
+  EXPECT_TRUE(result.rectilinear_used);
+  EXPECT_GT(result.rectilinear_share, 0.8);
+  EXPECT_GT(result.rectilinear_keyframes, result.keyframes / 2);
+  EXPECT_NEAR(dpslam::models::rectilinearResidual(result.rectilinear_axis_rad, 0), 0, 0.01);
+  const double before = rmse(path, truth), after = rmse(result.poses, truth);
+  EXPECT_GT(before, 0.8);
+  EXPECT_LT(after, 0.12 * before) << "before " << before << " m, after " << after << " m";
+  double heading = 0;  // mean absolute heading error: 0.13 rad before
+  for (std::size_t t = 0; t < path.size(); ++t)
+    heading += std::abs(dpmap::wrapAngle(result.poses[t].theta_rad - truth[t].theta_rad));
+  EXPECT_LT(heading / static_cast<double>(path.size()), 0.01);
+}
+
+TEST(PathLoopClosure, ARotatedBuildingsAxisIsFoundFromItsWalls) {
+  // The same run with the world and the paths turned by 0.4 rad about the origin: the readings
+  // in the robot's frame are the same, the axis is 0.4 rad and the drift comes out alike.
+  const OccupancyWorld world = ringCorridor();
+  const std::vector<Pose2> truth = route(30);
+  const Points seen = readings(world, truth);
+  const Pose2 turn{0, 0, 0.4};
+  std::vector<Pose2> turned_truth, turned_path;
+  for (const Pose2& p : truth) turned_truth.push_back(turn.compose(p));
+  for (const Pose2& p : drifted(truth, 0.006)) turned_path.push_back(turn.compose(p));
+  dpslam::models::PathLoopClosureOptions walls;
+  walls.rectilinear = true;
+  const auto result = closeLoops(turned_path, seen, walls);
+  EXPECT_TRUE(result.rectilinear_used);
+  EXPECT_NEAR(dpslam::models::rectilinearResidual(result.rectilinear_axis_rad, 0.4), 0, 0.01);
+  EXPECT_LT(rmse(result.poses, turned_truth), 0.2 * rmse(turned_path, turned_truth));
+}
+
+TEST(PathLoopClosure, AHexagonalBuildingIsNotTakenForARectilinearOne) {
+  // A ring corridor round a hexagonal block: its walls run at 0, 60 and 120 degrees, so two
+  // thirds of them are 30 degrees off any rectilinear axis. The walls are not used and the
+  // open path is left as it is.
+  constexpr double kMid = 6, kHalfWidth = 1.0, kWall = 0.075;
+  OccupancyWorld world = OccupancyWorld::empty(0.05, -10, -10, 400, 400);
+  const auto vertex = [](double radius, int k) {
+    const double a = kPi / 6 + k * kPi / 3;
+    return Eigen::Vector2d(radius * std::cos(a), radius * std::sin(a));
+  };
+  for (const double radius : {kMid + kHalfWidth / std::cos(kPi / 6) + kWall,
+                              kMid - kHalfWidth / std::cos(kPi / 6) - kWall})
+    for (int k = 0; k < 6; ++k) {
+      const Eigen::Vector2d a = vertex(radius, k), b = vertex(radius, k + 1);
+      for (double f = 0; f <= 1; f += 0.002)
+        for (double n = -kWall; n <= kWall; n += 0.025) {
+          const Eigen::Vector2d d = (b - a).normalized(), at = a + f * (b - a);
+          const Eigen::Vector2d q = at + n * Eigen::Vector2d(-d.y(), d.x());
+          world.set(world.cellX(q.x()), world.cellY(q.y()), true);
+        }
+    }
+  std::vector<Pose2> truth;
+  for (int k = 0; k < 6 && truth.size() < 560; ++k) {
+    const Eigen::Vector2d a = vertex(kMid, k), b = vertex(kMid, k + 1);
+    const double heading = std::atan2(b.y() - a.y(), b.x() - a.x());
+    if (truth.empty()) truth.push_back({a.x(), a.y(), heading});
+    while (std::abs(dpmap::wrapAngle(heading - truth.back().theta_rad)) > 1e-9) {
+      const double left = dpmap::wrapAngle(heading - truth.back().theta_rad);
+      truth.push_back(truth.back().compose({0, 0, std::clamp(left, -0.1, 0.1)}));
+    }
+    for (int s = 1; s <= static_cast<int>(std::round((b - a).norm() / 0.05)); ++s)
+      truth.push_back(truth.back().compose({0.05, 0, 0}));
+  }
+  const std::vector<Pose2> path = drifted(truth, 0.006);
+  dpslam::models::PathLoopClosureOptions walls;
+  walls.rectilinear = true;
+  const auto result = closeLoops(path, readings(world, truth), walls);
+  EXPECT_FALSE(result.rectilinear_used);
+  EXPECT_LT(result.rectilinear_share, 0.5);
+  EXPECT_EQ(result.closures_accepted, 0u);
+  ASSERT_EQ(result.poses.size(), path.size());
+  for (std::size_t t = 0; t < path.size(); t += 7) EXPECT_EQ(result.poses[t].x_m, path[t].x_m);
 }
 
 TEST(PathLoopClosure, NeedsAReadingSetPerPose) {

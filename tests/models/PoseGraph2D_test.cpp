@@ -107,3 +107,35 @@ TEST(PoseGraph2D, RefusesEdgesItCannotUse) {
   EXPECT_THROW(g.addEdge({0, 1, {NAN, 0, 0}, information(0.1, 0.1), true}), dpmap::InvalidArgument);
   EXPECT_EQ(g.edges().size(), 0u);
 }
+
+TEST(PoseGraph2D, HeadingsAgainstTheAxisStraightenADriftingChain) {
+  // A straight 10-node chain whose increments each turn 0.02 rad too far, and at every node but
+  // the first a heading measured against the axis (the walls along x: theta + 0 - axis = 0).
+  // Held at its prior the axis stays 0 and every heading is pulled to it; released, the axis
+  // is what the headings and the chain from the fixed first node make of it.
+  PoseGraph2D g;
+  Pose2 p{0, 0, 0};
+  g.addNode(p);
+  for (std::size_t i = 1; i < 10; ++i) {
+    const Pose2 u{1, 0, 0.02};
+    p = p.compose(u);
+    g.addNode(p);
+    g.addEdge({i - 1, i, u, information(0.05, 0.01), true});
+  }
+  g.setAxis(0, 1e8);
+  for (std::size_t i = 1; i < 10; ++i) g.addAxisHeading({i, 0, 1 / (0.005 * 0.005)});
+  g.optimize({50, 1e-9, 0});
+  EXPECT_NEAR(g.axis(), 0, 1e-5);
+  for (std::size_t i = 1; i < 10; ++i) EXPECT_NEAR(g.poses()[i].theta_rad, 0, 0.01) << i;
+  EXPECT_NEAR(g.poses()[9].y_m, 0, 0.15);  // dead reckoned: 0.9 m off
+  g.releaseAxis();
+  g.optimize({50, 1e-9, 0});
+  // Only the chain from the fixed first node says where the axis is: the increments' excess
+  // turn lifts it off 0 (by about one increment and a bit), and every heading goes with it.
+  EXPECT_GT(g.axis(), 0.01);
+  EXPECT_LT(g.axis(), 0.04);
+  for (std::size_t i = 1; i < 10; ++i) EXPECT_NEAR(g.poses()[i].theta_rad, g.axis(), 0.01) << i;
+  EXPECT_THROW(g.addAxisHeading({10, 0, 1}), dpmap::InvalidArgument);
+  EXPECT_THROW(g.addAxisHeading({1, 0, 0}), dpmap::InvalidArgument);
+  EXPECT_THROW(g.addAxisHeading({1, NAN, 1}), dpmap::InvalidArgument);
+}
