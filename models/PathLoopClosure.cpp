@@ -19,9 +19,8 @@ using dpmap::Pose2;
 using Points = std::vector<Eigen::Vector2f>;
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kTurnTravelM = 0.2;
-constexpr double kAxisSigmaRad = 0.003;  ///< the least certainty of the start's axis  ///< a radian
-                                         ///< turned counts as this much travel
+constexpr double kTurnTravelM = 0.2;     ///< a radian turned counts as this much travel
+constexpr double kAxisSigmaRad = 0.003;  ///< the least certainty of the start's axis
 constexpr int kCoarse = 4;               ///< the coarse grid's cell is this many fine cells
 /// A reference cut short by the path's ends is used if it saw this share of the query.
 constexpr double kMinCovered = 0.95;
@@ -341,41 +340,43 @@ class LoopCloser {
         weights.push_back(1 / (w.sigma_rad * w.sigma_rad));
       }
     }
+    // The sum of the weights of the lines within `gate` of `around` (and the lines, if asked).
+    const auto near = [&](double around, double gate, std::vector<double>* kept_angles,
+                          std::vector<double>* kept_weights) {
+      double sum = 0;
+      for (std::size_t i = 0; i < angles.size(); ++i) {
+        if (std::abs(rectilinearResidual(angles[i], around)) > gate) continue;
+        sum += weights[i];
+        if (kept_angles == nullptr) continue;
+        kept_angles->push_back(angles[i]);
+        kept_weights->push_back(weights[i]);
+      }
+      return sum;
+    };
     // The mode: the line direction that most lines (by weight) lie within half the gate of;
     // then the mean of those within the gate, twice (a wall that is not along the axis, or
     // clutter taken for a line, would pull a plain mean off).
     double axis = 0, support = -1;
     for (const double candidate : angles) {
-      double near = 0;
-      for (std::size_t i = 0; i < angles.size(); ++i)
-        if (std::abs(rectilinearResidual(angles[i], candidate)) <= o_.rectilinear_gate_rad / 2)
-          near += weights[i];
-      if (near > support) {
-        support = near;
+      const double sum = near(candidate, o_.rectilinear_gate_rad / 2, nullptr, nullptr);
+      if (sum > support) {
+        support = sum;
         axis = candidate;
       }
     }
     for (int pass = 0; pass < 2; ++pass) {
-      std::vector<double> near, near_w;
-      for (std::size_t i = 0; i < angles.size(); ++i)
-        if (std::abs(rectilinearResidual(angles[i], axis)) <= o_.rectilinear_gate_rad) {
-          near.push_back(angles[i]);
-          near_w.push_back(weights[i]);
-        }
-      if (near.empty()) break;
-      axis = rectilinearAxis(near, near_w);
+      std::vector<double> a, w;
+      if (near(axis, o_.rectilinear_gate_rad, &a, &w) == 0) break;
+      axis = rectilinearAxis(a, w);
     }
-    double info = 0;
-    for (std::size_t i = 0; i < angles.size(); ++i)
-      if (std::abs(rectilinearResidual(angles[i], axis)) <= o_.rectilinear_gate_rad)
-        info += weights[i];
+    const double info = near(axis, o_.rectilinear_gate_rad, nullptr, nullptr);
     // While the walls are matched to it, the axis stays near where the start's walls put it.
     graph_.setAxis(axis, std::max(info, 1 / (kAxisSigmaRad * kAxisSigmaRad)));
   }
 
   /// Keyframe j's walls along the axis (within the gate at the graph's estimate of its
-  /// heading) set its heading: one edge from the first keyframe, the gauge, that holds only
-  /// the heading. The graph is solved, so that the next keyframe's estimate starts from it.
+  /// heading) set its heading: one edge between it and the graph's axis, holding the walls'
+  /// mean residual. The graph is solved, so that the next keyframe's estimate starts from it.
   void addWallHeading(std::size_t j) {
     const double theta = graph_.poses()[j].theta_rad;
     double info = 0, pull = 0;
@@ -622,7 +623,9 @@ PathLoopClosureResult closeLoops(const std::vector<Pose2>& path, const std::vect
     throw dpmap::InvalidArgument("closeLoops: a reading set per pose is needed");
   if (path.size() < 2) return PathLoopClosureResult{path};
   PathLoopClosureResult closed = LoopCloser(path, points, options).run();
-  if (!options.rectilinear || closed.rectilinear_used) return closed;
+  // Without a single wall along the axis the run was the plain one already.
+  if (!options.rectilinear || closed.rectilinear_used || closed.rectilinear_keyframes == 0)
+    return closed;
   // The walls do not say the building is rectilinear: the path is closed without them.
   PathLoopClosureOptions without = options;
   without.rectilinear = false;

@@ -85,6 +85,13 @@ std::vector<Pose2> drifted(const std::vector<Pose2>& truth, double drift_rad_per
   return out;
 }
 
+/// The default options, the rectilinear walls on or off.
+dpslam::models::PathLoopClosureOptions walls(bool on) {
+  dpslam::models::PathLoopClosureOptions o;
+  o.rectilinear = on;
+  return o;
+}
+
 double rmse(const std::vector<Pose2>& a, const std::vector<Pose2>& b) {
   double sum = 0;
   for (std::size_t i = 0; i < a.size(); ++i)
@@ -132,8 +139,7 @@ TEST(PathLoopClosure, OneKeyframesMatchesDoNotConfirmEachOther) {
   // (The walls would straighten the path, so that more keyframes match: left out here.)
   const std::vector<Pose2> truth = route(38.5);
   const std::vector<Pose2> path = drifted(truth, 0.006);
-  dpslam::models::PathLoopClosureOptions o;
-  o.rectilinear = false;
+  dpslam::models::PathLoopClosureOptions o = walls(false);
   const auto at_once = closeLoops(path, readings(world, truth), o);
   ASSERT_GE(at_once.closures_accepted, 2u) << "the last keyframe should match more than once";
   o.confirm_keyframes = 5;
@@ -167,9 +173,7 @@ TEST(PathLoopClosure, APathThatNeverComesBackIsLeftAsItIsWithoutTheWalls) {
   const OccupancyWorld world = ringCorridor();
   const std::vector<Pose2> truth = route(30);
   const std::vector<Pose2> path = drifted(truth, 0.006);
-  dpslam::models::PathLoopClosureOptions o;
-  o.rectilinear = false;
-  const auto result = closeLoops(path, readings(world, truth), o);
+  const auto result = closeLoops(path, readings(world, truth), walls(false));
   EXPECT_EQ(result.closures_accepted, 0u);
   EXPECT_FALSE(result.rectilinear_used);
   ASSERT_EQ(result.poses.size(), path.size());
@@ -185,9 +189,7 @@ TEST(PathLoopClosure, TheWallsOfARectilinearBuildingTakeOutAnOpenPathsHeadingDri
   const OccupancyWorld world = ringCorridor();
   const std::vector<Pose2> truth = route(30);
   const std::vector<Pose2> path = drifted(truth, 0.006);
-  dpslam::models::PathLoopClosureOptions walls;
-  walls.rectilinear = true;
-  const auto result = closeLoops(path, readings(world, truth), walls);
+  const auto result = closeLoops(path, readings(world, truth), walls(true));
   EXPECT_EQ(result.closures_accepted, 0u);
   EXPECT_TRUE(result.rectilinear_used);
   EXPECT_GT(result.rectilinear_share, 0.8);
@@ -212,9 +214,7 @@ TEST(PathLoopClosure, ARotatedBuildingsAxisIsFoundFromItsWalls) {
   std::vector<Pose2> turned_truth, turned_path;
   for (const Pose2& p : truth) turned_truth.push_back(turn.compose(p));
   for (const Pose2& p : drifted(truth, 0.006)) turned_path.push_back(turn.compose(p));
-  dpslam::models::PathLoopClosureOptions walls;
-  walls.rectilinear = true;
-  const auto result = closeLoops(turned_path, seen, walls);
+  const auto result = closeLoops(turned_path, seen, walls(true));
   EXPECT_TRUE(result.rectilinear_used);
   EXPECT_NEAR(dpslam::models::rectilinearResidual(result.rectilinear_axis_rad, 0.4), 0, 0.01);
   EXPECT_LT(rmse(result.poses, turned_truth), 0.2 * rmse(turned_path, turned_truth));
@@ -254,9 +254,7 @@ TEST(PathLoopClosure, AHexagonalBuildingIsNotTakenForARectilinearOne) {
       truth.push_back(truth.back().compose({0.05, 0, 0}));
   }
   const std::vector<Pose2> path = drifted(truth, 0.006);
-  dpslam::models::PathLoopClosureOptions walls;
-  walls.rectilinear = true;
-  const auto result = closeLoops(path, readings(world, truth), walls);
+  const auto result = closeLoops(path, readings(world, truth), walls(true));
   EXPECT_FALSE(result.rectilinear_used);
   EXPECT_LT(result.rectilinear_share, 0.5);
   EXPECT_EQ(result.closures_accepted, 0u);
