@@ -20,25 +20,25 @@ namespace fs = std::filesystem;
 namespace {
 
 // ---- accuracy bounds ---------------------------------------------------------------------
-// Measured on the slice with config/default.ini (sonar-cone, two calibration passes; 400
-// steps): DP-SLAM's ATE ratio worst 1.19 (office, seed 2: its first 400 steps are one straight
-// 14 m corridor, where the heading is not observable), mean 0.60; occupied precision 0.33 or
-// more; walls in view recovered 0.27 or more (office, seed 1) and 0.96 on the track; free
-// outside the walls 0.13 or less; RBPF's ATE ratio 23 or less. The bounds keep a margin.
+// Measured on the slice with config/default.ini (sonar-cone, two calibration passes, loop
+// closure with the rectilinear walls; 400 steps), 2026-12-25: DP-SLAM's ATE ratio worst 0.91
+// (square, seed 1), mean 0.50; occupied precision 0.305 or more (square, seed 1); walls in
+// view recovered 0.33 or more (office, seed 2) and 0.96 on the track; free outside the walls
+// 0.064 or less; RBPF's ATE ratio 23 or less. The bounds keep a margin of about a third.
 // 400 steps leave dead reckoning little time to drift, so the ratios sit nearer 1 than over
 // whole logs. A broken pipeline (wrong frame or start pose, a map that is not scored against
 // its world) breaks them.
 
 // DP-SLAM's ATE RMSE as a ratio to dead reckoning's, at every run.
-constexpr double kMaxDpslamAteRatio = 2.0;
+constexpr double kMaxDpslamAteRatio = 1.2;
 // ... and its mean over all runs of the slice.
-constexpr double kMaxDpslamMeanAteRatio = 0.8;
+constexpr double kMaxDpslamMeanAteRatio = 0.65;
 // MRPT RBPF's ATE ratio at every run.
 constexpr double kMaxRbpfAteRatio = 40.0;
 // DP-SLAM's map against the world, at every run.
-constexpr double kMinDpslamOccupiedPrecision = 0.3;
-constexpr double kMinDpslamWallRecovery = 0.2;
-constexpr double kMaxDpslamFreeOutside = 0.25;
+constexpr double kMinDpslamOccupiedPrecision = 0.22;
+constexpr double kMinDpslamWallRecovery = 0.22;
+constexpr double kMaxDpslamFreeOutside = 0.1;
 
 const std::string kSource = DPSLAM_SOURCE_DIR;
 
