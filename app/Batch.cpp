@@ -47,6 +47,37 @@ std::string formatCount(double n) {
   return b;
 }
 
+/// The experiment's [param.NAME] sections: each a list of values for a config key per method.
+std::vector<BatchParam> loadParams(Config& cfg, const std::string& path) {
+  std::vector<BatchParam> params;
+  for (const auto& s : cfg.sections()) {
+    if (s.rfind("param.", 0) != 0) continue;
+    BatchParam p;
+    p.name = s.substr(6);
+    if (p.name.empty() || p.name == "seed")
+      throw UserError(path + ": [" + s + "]: the name '" + p.name +
+                      "' is reserved (seeds go in [batch] seeds)");
+    p.values = words(cfg.requireString(s, "values"), cfg.where(s, "values"));
+    for (std::size_t i = 0; i < p.values.size(); ++i)
+      for (std::size_t j = 0; j < i; ++j)
+        if (p.values[i] == p.values[j])
+          throw UserError(cfg.where(s, "values") + ": '" + p.values[i] + "' repeated");
+    for (const auto& m : kMethods) {
+      const std::string k = cfg.getString(s, m, "");
+      if (k.empty()) continue;
+      const auto dot = k.find('.');
+      if (dot == std::string::npos || dot == 0 || dot + 1 == k.size())
+        throw UserError(cfg.where(s, m) + ": '" + k + "' is not SECTION.key");
+      p.key_for_method[m] = k;
+    }
+    if (p.key_for_method.empty())
+      throw UserError(path + ": [" + s + "] names no config key (dpslam = SECTION.key and/or " +
+                      "rbpf = SECTION.key)");
+    params.push_back(p);
+  }
+  return params;
+}
+
 }  // namespace
 
 Experiment loadExperiment(const std::string& path) {
@@ -134,31 +165,7 @@ Experiment loadExperiment(const std::string& path) {
     e.datasets.push_back(ds);
   }
 
-  for (const auto& s : cfg.sections()) {
-    if (s.rfind("param.", 0) != 0) continue;
-    BatchParam p;
-    p.name = s.substr(6);
-    if (p.name.empty() || p.name == "seed")
-      throw UserError(path + ": [" + s + "]: the name '" + p.name +
-                      "' is reserved (seeds go in [batch] seeds)");
-    p.values = words(cfg.requireString(s, "values"), cfg.where(s, "values"));
-    for (std::size_t i = 0; i < p.values.size(); ++i)
-      for (std::size_t j = 0; j < i; ++j)
-        if (p.values[i] == p.values[j])
-          throw UserError(cfg.where(s, "values") + ": '" + p.values[i] + "' repeated");
-    for (const auto& m : kMethods) {
-      const std::string k = cfg.getString(s, m, "");
-      if (k.empty()) continue;
-      const auto dot = k.find('.');
-      if (dot == std::string::npos || dot == 0 || dot + 1 == k.size())
-        throw UserError(cfg.where(s, m) + ": '" + k + "' is not SECTION.key");
-      p.key_for_method[m] = k;
-    }
-    if (p.key_for_method.empty())
-      throw UserError(path + ": [" + s + "] names no config key (dpslam = SECTION.key and/or " +
-                      "rbpf = SECTION.key)");
-    e.params.push_back(p);
-  }
+  e.params = loadParams(cfg, path);
   std::sort(e.params.begin(), e.params.end(),
             [](const BatchParam& a, const BatchParam& b) { return a.name < b.name; });
   cfg.requireAllKeysUsed();

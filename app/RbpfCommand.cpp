@@ -231,6 +231,53 @@ std::vector<StampedPose> smoothedPath(const mrpt::slam::CMetricMapBuilderRBPF& b
   return smoothed;
 }
 
+/// summary.json of a finished (or stopped) run.
+Json rbpfSummary(const std::string& config_path, const RbpfSettings& s,
+                 const mrpt::slam::CMetricMapBuilderRBPF::TConstructionOptions& opts,
+                 const Log& log, const RbpfRun& run, const std::vector<StampedPose>& smoothed,
+                 double wall_s, double cpu_s) {
+  std::string sonar_mode = "n/a";
+  if (s.run.sensor == "sonar")
+    sonar_mode = s.split_sonar ? "one CObservationRange per sonar"
+                               : "one CObservationRange per ring (MRPT inserts the first sonar)";
+  Json summary = Json::object();
+  summary.set("completed", true)
+      .set("method", "mrpt-rbpf")
+      .set("config", config_path)
+      .set("steps", log.steps.size())
+      .set("particles", mrptParticleCount(opts))
+      .set("pf_algorithm", pfAlgorithmName(opts.PF_options.PF_algorithm))
+      .set("resolution_m", mrptGridResolution(opts))
+      .set("sensor", s.run.sensor)
+      .set("sonar_observations", sonar_mode)
+      .set("motion_model", s.motion_model)
+      .set("seed", s.seed)
+      .set("wall_time_s", wall_s)
+      .set("cpu_time_s", cpu_s)
+      .set("steps_completed", run.done)
+      .set("time_per_step_s", run.done ? wall_s / static_cast<double>(run.done) : 0.0)
+      .set("peak_rss_mb", peakResidentMegabytes())
+      .set("filter_updates", run.anchors.size())
+      .set("map_insertions", run.inserted)
+      .set("observations", run.observations);
+  if (!run.stop_reason.empty())
+    summary.set("completed", false)
+        .set("status", "stopped at a limit")
+        .set("error", run.stop_reason);
+  if (!smoothed.empty())
+    summary.set("final_pose", Json::array({smoothed.back().pose.x_m, smoothed.back().pose.y_m,
+                                           smoothed.back().pose.theta_rad}));
+  Json input = Json::object();
+  input.set("log", s.run.log_path)
+      .set("format", log.format)
+      .set("entries", log.stats.entries)
+      .set("max_range_readings", log.stats.max_range_readings)
+      .set("empty_frames", log.stats.empty_frames)
+      .set("skipped_entries", log.stats.skipped_entries);
+  summary.set("input", input);
+  return summary;
+}
+
 }  // namespace
 
 int rbpfCommand(const Args& args) {
@@ -302,45 +349,7 @@ int rbpfCommand(const Args& args) {
   writeSimplemap(out("map.simplemap"), log, smoothed, s.run.virtual_sonar.count == 0);
   writeFileAtomic(out("stats.csv"), run.stats_csv);
 
-  std::string sonar_mode = "n/a";
-  if (s.run.sensor == "sonar")
-    sonar_mode = s.split_sonar ? "one CObservationRange per sonar"
-                               : "one CObservationRange per ring (MRPT inserts the first sonar)";
-  Json summary = Json::object();
-  summary.set("completed", true)
-      .set("method", "mrpt-rbpf")
-      .set("config", a.config)
-      .set("steps", log.steps.size())
-      .set("particles", mrptParticleCount(opts))
-      .set("pf_algorithm", pfAlgorithmName(opts.PF_options.PF_algorithm))
-      .set("resolution_m", mrptGridResolution(opts))
-      .set("sensor", s.run.sensor)
-      .set("sonar_observations", sonar_mode)
-      .set("motion_model", s.motion_model)
-      .set("seed", s.seed)
-      .set("wall_time_s", wall_s)
-      .set("cpu_time_s", cpu_s)
-      .set("steps_completed", run.done)
-      .set("time_per_step_s", run.done ? wall_s / static_cast<double>(run.done) : 0.0)
-      .set("peak_rss_mb", peakResidentMegabytes())
-      .set("filter_updates", run.anchors.size())
-      .set("map_insertions", run.inserted)
-      .set("observations", run.observations);
-  if (!run.stop_reason.empty())
-    summary.set("completed", false)
-        .set("status", "stopped at a limit")
-        .set("error", run.stop_reason);
-  if (!smoothed.empty())
-    summary.set("final_pose", Json::array({smoothed.back().pose.x_m, smoothed.back().pose.y_m,
-                                           smoothed.back().pose.theta_rad}));
-  Json input = Json::object();
-  input.set("log", s.run.log_path)
-      .set("format", log.format)
-      .set("entries", log.stats.entries)
-      .set("max_range_readings", log.stats.max_range_readings)
-      .set("empty_frames", log.stats.empty_frames)
-      .set("skipped_entries", log.stats.skipped_entries);
-  summary.set("input", input);
+  const Json summary = rbpfSummary(a.config, s, opts, log, run, smoothed, wall_s, cpu_s);
   writeFileAtomic(out("config.ini"),
                   cfg.effectiveIni() +
                       "\n; MRPT rbpf-slam text given to "
