@@ -460,13 +460,17 @@ class ParticleFilter {
   }
 
   /// FilterOptions::adaptive_power_ess_fraction: the largest power in [min, max] whose
-  /// conditional ESS over the fully scored proposals reaches the target (bisection on the
-  /// power; the conditional ESS falls as the power grows).
+  /// conditional ESS over the fully scored proposals reaches the target, a fraction of the P
+  /// particles that the step keeps (of P * K proposals, or of those pre-scoring kept, P
+  /// survive: the target is that of a one-proposal filter, not a share of the candidates).
+  /// Bisection on the power; the conditional ESS falls as the power grows.
   double adaptivePower() const {
     const std::size_t K = opt_.proposals_per_particle, N = ll_.size();
     double top = -std::numeric_limits<double>::infinity(), w_top = top;
+    std::size_t scored = 0;
     for (std::size_t j = 0; j < N; ++j)
       if (selected_[j]) {
+        ++scored;
         top = std::max(top, ll_[j]);
         w_top = std::max(w_top, particles_[j / K].log_weight);
       }
@@ -483,7 +487,10 @@ class ParticleFilter {
       }
       return s2 > 0 ? s1 * s1 / (s2 * sw) : 0.0;
     };
-    const double target = opt_.adaptive_power_ess_fraction;
+    // cess_fraction is the conditional ESS as a share of the scored proposals.
+    const double target =
+        opt_.adaptive_power_ess_fraction *
+        std::min(1.0, static_cast<double>(particles_.size()) / static_cast<double>(scored));
     double lo = opt_.min_likelihood_power, hi = opt_.likelihood_power;
     if (cess_fraction(hi) >= target) return hi;
     if (cess_fraction(lo) <= target) return lo;

@@ -872,6 +872,20 @@ TEST(ParticleFilter, AdaptivePowerMeetsTheTargetConditionalEss) {
     EXPECT_NEAR(s1 * s1 / s2 / 200.0, target, 0.02) << target;
     EXPECT_NEAR(st.ess / 200.0, target, 0.02) << target;
   }
+  // With K proposals per particle the target is a share of the P particles the step keeps,
+  // not of the P * K candidates: 0.3 of 50 is an ESS of 15 over the 200 proposals.
+  {
+    FilterOptions opt;
+    opt.particles = 50;
+    opt.proposals_per_particle = 4;
+    opt.adaptive_power_ess_fraction = 0.3;
+    ParticleFilter<BinaryCell> pf(opt, {0, 0, 0});
+    NoisyOdometry motion(4.0);
+    Rng rng(4);
+    const StepStats st = pf.processStep({0.5, 0, 0}, motion, WallSensor(9.5, 10.0), rng);
+    EXPECT_LT(st.likelihood_power, 0.5);
+    EXPECT_NEAR(st.ess, 0.3 * 50, 0.02 * 50);
+  }
   FilterOptions opt;
   opt.particles = 50;
   opt.adaptive_power_ess_fraction = 0.5;
