@@ -427,10 +427,10 @@ TEST(RunSlow, MrptMalagaRawlogWithScanMatchingEndsNearMrptsReference) {
 TEST(RunSlow, LaserDefaultOnMrptsSimulatedRawlogBeatsDeadReckoning) {
   // config/laser.ini, the laser default, unchanged but for the log, on the first 150 steps of
   // MRPT's simulated laser rawlog (mrpt-common: skipped without it), scored against the
-  // simulator's ground truth over those steps. Measured at seeds 1 / 2 / 3: ATE RMSE 0.189 /
-  // 0.183 / 0.113 m against dead reckoning's 0.381 m (0.50x at seed 1), 19 s of CPU each; the
-  // whole log (1733 steps) at seed 1: 0.171 m against 17.29 m. Asserted at seed 1 with margin:
-  // 0.28 m (1.5x the measured ATE) and 0.75x dead reckoning.
+  // simulator's ground truth over those steps. Measured at seed 1 (2026-12-25): ATE RMSE
+  // 0.094 m against dead reckoning's 0.381 m (0.25x; 0.189 m before the tempering target's
+  // change); the whole log (1733 steps): 0.170 m against 17.29 m. Asserted with margin: 0.14 m
+  // (1.5x the measured ATE) and 0.37x dead reckoning.
   const std::string demo =
       "/usr/share/mrpt/datasets/graphslam-engine-demos/action_observations_map/";
   if (!fs::exists(demo + "simul.rawlog.GT.txt")) GTEST_SKIP() << "mrpt-common not installed";
@@ -462,8 +462,8 @@ TEST(RunSlow, LaserDefaultOnMrptsSimulatedRawlogBeatsDeadReckoning) {
   std::printf("simul.rawlog, %zu steps: ATE RMSE %.3f m, dead reckoning %.3f m\n", steps,
               slam.translation_m.rmse, dr.translation_m.rmse);
   EXPECT_NEAR(dr.translation_m.rmse, 0.381, 0.002);
-  EXPECT_LT(slam.translation_m.rmse, 0.28);
-  EXPECT_LT(slam.translation_m.rmse, 0.75 * dr.translation_m.rmse);
+  EXPECT_LT(slam.translation_m.rmse, 0.14);
+  EXPECT_LT(slam.translation_m.rmse, 0.37 * dr.translation_m.rmse);
   fs::remove_all(out);
 }
 
@@ -774,9 +774,10 @@ TEST(RunSlow, LaserDefaultOnIntelBeatsGMappingsPublishedError) {
   // config/laser.ini, the laser default, on the whole Intel log (13631 scans, ../shared, not
   // bundled: skipped without it), only [input] changed: 100 particles x 10 pre-scored
   // proposals, half round the scan-matched increment, a filter step every 0.3 m or 15 deg.
-  // Measured at seeds 1-5: 0.055, 0.053, 0.056, 0.054, 0.054 m over 2984 relations (seed 1:
-  // 1.69 deg) with 2261 filter steps; without the mixture proposal 0.058, 0.133, 0.598, 0.057,
-  // 0.724 m. GMapping's published mean is 0.070 m; asserted at seed 1 with margin: 0.065 m.
+  // Measured at seeds 1-5 (2026-12-25): 0.048, 0.047, 0.048, 0.047, 0.047 m over 2984
+  // relations (seed 1: 1.32 deg) with 2261 filter steps; without the mixture proposal (before
+  // the tempering target's change) 0.058, 0.133, 0.598, 0.057, 0.724 m. GMapping's published
+  // mean is 0.070 m; asserted at seed 1 with a margin of a quarter: 0.060 m and 1.65 deg.
   const fs::path shared = fs::path(kSource) / "../shared/datasets/carmen";
   if (!fs::exists(shared / "intel.clf.gz")) GTEST_SKIP() << "no " << shared.string();
   const fs::path out = tempDir("intel");
@@ -794,8 +795,8 @@ TEST(RunSlow, LaserDefaultOnIntelBeatsGMappingsPublishedError) {
   std::printf("intel relations: %.3f +- %.3f m, %.2f +- %.2f deg over %zu\n",
               rel.translation_m.mean, rel.translation_m.std, rel.rotation_deg.mean,
               rel.rotation_deg.std, rel.used);
-  EXPECT_LT(rel.translation_m.mean, 0.065);
-  EXPECT_LT(rel.rotation_deg.mean, 2.2);
+  EXPECT_LT(rel.translation_m.mean, 0.060);
+  EXPECT_LT(rel.rotation_deg.mean, 1.65);
   fs::remove_all(out);
 }
 
