@@ -11,8 +11,15 @@ using dpmap::Pose2;
 using Points = MultiscanPoints;
 
 namespace {
-constexpr int kCoarse = 4;  ///< the coarse grid's cell is this many fine cells
+constexpr double kTurnTravelM = 0.2;  ///< a radian turned counts as this much travel
+constexpr int kCoarse = 4;            ///< the coarse grid's cell is this many fine cells
 constexpr double kDistinctM = 0.6;
+
+/// Pose b blended into pose a by fraction f (positions and headings).
+Pose2 blend(const Pose2& a, const Pose2& b, double f) {
+  return {a.x_m + f * (b.x_m - a.x_m), a.y_m + f * (b.y_m - a.y_m),
+          dpmap::wrapAngle(a.theta_rad + f * dpmap::wrapAngle(b.theta_rad - a.theta_rad))};
+}
 }  // namespace
 
 std::vector<double> arcLengths(const std::vector<Pose2>& path) {
@@ -177,12 +184,6 @@ Match correlativeMatch(const MatchField& field, const Points& query, const Pose2
   m.rival_score = rival;
   m.coarse_score = best.score;
   return m;
-}
-
-/// Pose b blended into pose a by fraction f (positions and headings).
-Pose2 blend(const Pose2& a, const Pose2& b, double f) {
-  return {a.x_m + f * (b.x_m - a.x_m), a.y_m + f * (b.y_m - a.y_m),
-          dpmap::wrapAngle(a.theta_rad + f * dpmap::wrapAngle(b.theta_rad - a.theta_rad))};
 }
 
 /// Every step of `path` moved with its keyframes: each step placed from the keyframes before

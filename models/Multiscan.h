@@ -15,9 +15,6 @@ namespace dpslam::models {
 
 using MultiscanPoints = std::vector<Eigen::Vector2f>;
 
-/// A radian turned counts as this much travel along a path.
-constexpr double kTurnTravelM = 0.2;
-
 /// Distance along the path at each step.
 std::vector<double> arcLengths(const std::vector<dpmap::Pose2>& path);
 
@@ -62,9 +59,6 @@ struct Match {
 /// each matches, so a corridor, which matches equally well all along, constrains only across.
 Match correlativeMatch(const MatchField& field, const MultiscanPoints& query,
                        const dpmap::Pose2& guess, double wxy, double wth, double cell);
-
-/// Pose b blended into pose a by fraction f (positions and headings).
-dpmap::Pose2 blend(const dpmap::Pose2& a, const dpmap::Pose2& b, double f);
 
 /// Every step of `path` moved with its keyframes: each step placed from the keyframes before
 /// and after it by its increment from each in the old path, blended by its place between them.
